@@ -1,5 +1,6 @@
 add_library(td3sim_td3
   agent.cc
+  schedule.cc
   random_source.cc
   replay_buffer.cc
 )

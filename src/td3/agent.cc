@@ -43,6 +43,22 @@ std::vector<RandomSource*> Agent::random_sources() {
   return {&explore_rng_, &smooth_rng_, &sample_rng_, &subset_rng_};
 }
 
+void Agent::set_executor(Executor* executor) {
+  exec_ = executor ? executor : &direct_executor();
+  kernels_.executor = executor;
+}
+
+void Agent::stage(Stage s, Net net) {
+  kernels_.net = net;
+  exec_->stage(s);
+}
+
+int64_t Agent::updated_params(const std::vector<Dense<float>*>& layers) const {
+  int64_t n = 0;
+  for (const Dense<float>* d : layers) n += td3::updated_params(*d);
+  return n;
+}
+
 Mat<float> Agent::policy(const Mat<float>& s) {
   return actor_.forward(s, kernels_);
 }
@@ -55,12 +71,19 @@ Mat<float> Agent::concat(const Mat<float>& s, const Mat<float>& a) const {
 
 std::vector<float> Agent::act(const std::vector<float>& obs) {
   const Mat<float> s = Eigen::Map<const Mat<float>>(obs.data(), 1, obs_dim_);
+  Executor* const saved = kernels_.executor;
+  kernels_.executor = nullptr;
   const Mat<float> a = policy(s);
+  kernels_.executor = saved;
   return {a.data(), a.data() + act_dim_};
 }
 
 std::vector<float> Agent::explore(const std::vector<float>& obs) {
-  std::vector<float> a = act(obs);
+  stage(Stage::decision, Net::actor);
+  const Mat<float> s = Eigen::Map<const Mat<float>>(obs.data(), 1, obs_dim_);
+  const Mat<float> pi = policy(s);
+  std::vector<float> a(pi.data(), pi.data() + act_dim_);
+  exec_->noise(NoiseOp{0, act_dim_});
   const double sigma = config_.exploration_noise * max_action_;
   for (float& v : a) {
     v = std::clamp(v + static_cast<float>(sigma * explore_rng_.normal()), -max_action_,
@@ -70,6 +93,8 @@ std::vector<float> Agent::explore(const std::vector<float>& obs) {
 }
 
 std::vector<float> Agent::random_action() {
+  stage(Stage::decision, Net::actor);
+  exec_->noise(NoiseOp{act_dim_, 0});
   std::vector<float> a(act_dim_);
   for (float& v : a) v = static_cast<float>(explore_rng_.uniform(-max_action_, max_action_));
   return a;
@@ -82,6 +107,13 @@ void Agent::store(const std::vector<float>& s, const std::vector<float>& a, floa
 
 TrainInfo Agent::train() {
   const int B = config_.batch_size;
+  stage(Stage::sample, Net::critic);
+  const CriticShape& shape = config_.critic;
+  const int64_t subset_draws =
+      shape.topology == Topology::ts ? int64_t{shape.shared_layers} * shape.subset : 0;
+  exec_->noise(NoiseOp{B + subset_draws, int64_t{B} * act_dim_});
+  exec_->sample(SampleOp{B, static_cast<int64_t>(sizeof(float)) * (2 * obs_dim_ + act_dim_ + 2)});
+
   indices_.resize(B);
   for (uint32_t& i : indices_) i = sample_rng_.below(static_cast<uint32_t>(replay_.size()));
   replay_.gather(indices_, batch_);
@@ -101,41 +133,79 @@ TrainInfo Agent::train_on(const Batch& b, const Mat<float>& smoothing) {
   TrainInfo info;
 
   // Target: a' = clip(π'(s') + clip(noise, ±c·max), ±max); y = r + γ (1 − term) min(Q1', Q2').
+  stage(Stage::target_actor_fw, Net::actor_target);
   const float clip = static_cast<float>(config_.noise_clip) * max_action_;
   Mat<float> a2 = actor_target_.forward(b.s2, kernels_);
   a2 = (a2 + smoothing.cwiseMax(-clip).cwiseMin(clip)).cwiseMax(-max_action_).cwiseMin(max_action_);
   Mat<float> tq1, tq2;
+  stage(Stage::target_critic_fw, Net::critic_target);
   critic_target_.forward(concat(b.s2, a2), kernels_, tq1, tq2);
-  const Mat<float> y =
-      b.r + (static_cast<float>(config_.gamma) * b.not_done.cwiseProduct(tq1.cwiseMin(tq2)));
 
-  // Critics: L = mean (Q1 − y)² + mean (Q2 − y)², dL/dQi = 2 (Qi − y) / B.
   Mat<float> q1, q2;
+  stage(Stage::critic_fw, Net::critic);
   critic_.forward(concat(b.s, b.a), kernels_, q1, q2);
-  const Mat<float> e1 = q1 - y, e2 = q2 - y;
-  info.critic_loss = e1.squaredNorm() / B + e2.squaredNorm() / B;
-  critic_.backward(e1 * (2.0f / B), e2 * (2.0f / B), kernels_);
+
+  // Critics: L = mean (Q1 − y)² + mean (Q2 − y)², dL/dQi = 2 (Qi − y) / B. Per sample the loss
+  // unit does 6 multiplies and 6 adds (min, γ·, (1 − term)·, + r; Qi − y; 2/B ·; squares and
+  // their sums), reading Q1', Q2', r, 1 − term, Q1, Q2 and writing the two gradients.
+  stage(Stage::critic_loss, Net::critic);
+  Mat<float> e1, e2;
+  exec_->loss(FpOp{Net::critic, B, 6, 6, 0, 6, 2}, [&] {
+    const Mat<float> y =
+        b.r + (static_cast<float>(config_.gamma) * b.not_done.cwiseProduct(tq1.cwiseMin(tq2)));
+    e1 = q1 - y;
+    e2 = q2 - y;
+    info.critic_loss = e1.squaredNorm() / B + e2.squaredNorm() / B;
+    e1 *= 2.0f / B;
+    e2 *= 2.0f / B;
+  });
+  stage(Stage::critic_bp, Net::critic);
+  critic_.backward(e1, e2, kernels_);
+
+  stage(Stage::critic_wu, Net::critic);
   ++critic_steps_;
-  for (Dense<float>* d : critic_.layers()) optimizer_step(*d, config_.optimizer, critic_steps_);
+  const std::vector<Dense<float>*> critic_layers = critic_.layers();
+  exec_->update(optimizer_op(config_.optimizer, Net::critic, updated_params(critic_layers)), [&] {
+    for (Dense<float>* d : critic_layers) optimizer_step(*d, config_.optimizer, critic_steps_);
+  });
 
   if (iterations_ % config_.policy_delay == 0) {
     // Actor: L = −mean Q1(s, π(s)) through the updated Q1; dL/da from Q1's input gradient.
+    stage(Stage::actor_fw, Net::actor);
     const Mat<float> a_pi = policy(b.s);
+    kernels_.net = Net::critic;
     const Mat<float>& q = critic_.forward_q1(concat(b.s, a_pi), kernels_);
-    info.actor_loss = -q.sum() / B;
-    const Mat<float> dsa = critic_.input_grad_q1(Mat<float>::Constant(B, 1, -1.0f / B), kernels_);
+    stage(Stage::actor_loss, Net::critic);
+    Mat<float> dq;
+    exec_->loss(FpOp{Net::actor, B, 0, 1, 0, 1, 1}, [&] {
+      info.actor_loss = -q.sum() / B;
+      dq = Mat<float>::Constant(B, 1, -1.0f / B);
+    });
+    stage(Stage::actor_bp, Net::critic);
+    const Mat<float> dsa = critic_.input_grad_q1(dq, kernels_);
+    kernels_.net = Net::actor;
     actor_.backward(dsa.rightCols(act_dim_), kernels_, Backprop{true, false, false});
-    ++actor_steps_;
-    for (Dense<float>& d : actor_.layers()) optimizer_step(d, config_.optimizer, actor_steps_);
-    info.actor_updated = true;
 
-    const float tau =
-        config_.target_update == TargetUpdate::hard ? 1.0f : static_cast<float>(config_.tau);
-    soft_update(critic_target_.layers(), critic_.layers(), tau);
+    stage(Stage::actor_wu, Net::actor);
+    ++actor_steps_;
     std::vector<Dense<float>*> at, as;
     for (Dense<float>& d : actor_target_.layers()) at.push_back(&d);
     for (Dense<float>& d : actor_.layers()) as.push_back(&d);
-    soft_update(at, as, tau);
+    exec_->update(optimizer_op(config_.optimizer, Net::actor, updated_params(as)), [&] {
+      for (Dense<float>* d : as) optimizer_step(*d, config_.optimizer, actor_steps_);
+    });
+    info.actor_updated = true;
+
+    stage(Stage::target_sync, Net::critic_target);
+    const bool hard = config_.target_update == TargetUpdate::hard;
+    const float tau = hard ? 1.0f : static_cast<float>(config_.tau);
+    int64_t all = 0;
+    for (const Dense<float>* d : critic_layers) all += d->w.size() + d->b.size();
+    for (const Dense<float>* d : as) all += d->w.size() + d->b.size();
+    exec_->update(target_update_op(Net::critic_target, all, hard), [&] {
+      soft_update(critic_target_.layers(), critic_layers, tau);
+      soft_update(at, as, tau);
+    });
   }
   return info;
 }

@@ -6,6 +6,8 @@
 //   every policy_delay-th iteration: actor on −mean Q1(s, π(s)) through the just-updated Q1,
 //   optimizer step, then the target update (soft τ, or a hard copy).
 // Every random number comes from the agent's RandomSources, so one seed fixes the run.
+// Each step of the iteration is handed to the agent's Executor (td3/schedule.h) as a stage and
+// its ops; the default executor just runs them.
 
 #include <cstdint>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "td3/optimizer.h"
 #include "td3/random_source.h"
 #include "td3/replay_buffer.h"
+#include "td3/schedule.h"
 
 namespace td3sim::td3 {
 
@@ -64,7 +67,10 @@ class Agent {
  public:
   Agent(const Td3Config& config, int obs_dim, int act_dim, float max_action, uint64_t seed);
 
-  // The deterministic policy π(s) (evaluation).
+  // Where the ops run (the SystemC controller, or null for the direct executor); not owned.
+  void set_executor(Executor* executor);
+
+  // The deterministic policy π(s) (evaluation: never handed to the executor).
   std::vector<float> act(const std::vector<float>& obs);
   // π(s) + N(0, (σ·max)²), clipped to ±max (decision stage).
   std::vector<float> explore(const std::vector<float>& obs);
@@ -100,6 +106,8 @@ class Agent {
 
  private:
   Mat<float> policy(const Mat<float>& s);  // π(s) for a batch
+  void stage(Stage s, Net net);             // tells the executor; later GEMMs belong to `net`
+  int64_t updated_params(const std::vector<Dense<float>*>& layers) const;
   Mat<float> concat(const Mat<float>& s, const Mat<float>& a) const;
 
   Td3Config config_;
@@ -111,6 +119,7 @@ class Agent {
   RandomSource explore_rng_, smooth_rng_, sample_rng_, subset_rng_;
   numerics::Rng rounding_rng_;
   Kernels<float> kernels_;
+  Executor* exec_ = &direct_executor();
   int64_t iterations_ = 0, actor_steps_ = 0, critic_steps_ = 0;
   Batch batch_;
   std::vector<uint32_t> indices_;

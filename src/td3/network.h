@@ -19,6 +19,7 @@
 
 #include "numerics/gemm.h"
 #include "numerics/random.h"
+#include "td3/schedule.h"
 
 namespace td3sim::td3 {
 
@@ -43,30 +44,42 @@ struct Kernels<double> {
   }
 };
 
+// Each GEMM goes to `executor` (td3/schedule.h) as an op of network `net`, with the code that
+// computes it; without one the code runs at once.
 template <>
 struct Kernels<float> {
-  numerics::GemmFormats formats;  // fp32 by default
-  numerics::Rng* rng = nullptr;   // for stochastic rounding
+  numerics::GemmFormats formats;    // fp32 by default
+  numerics::Rng* rng = nullptr;     // for stochastic rounding
+  Executor* executor = nullptr;     // where the GEMMs run; null: here, untimed
+  Net net = Net::actor;             // the network whose GEMMs these are (set by the agent)
 
   void forward(const Mat<float>& x, const Mat<float>& w, Mat<float>& out) const {
-    run(x, w, formats.forward, out);
+    run(GemmKind::forward, x, w, formats.forward, out);
   }
   void backward(const Mat<float>& d, const Mat<float>& w, Mat<float>& out) const {
-    run(d, w.transpose(), formats.backward, out);
+    run(GemmKind::backward, d, w.transpose(), formats.backward, out);
   }
   void gradient(const Mat<float>& x, const Mat<float>& d, Mat<float>& out) const {
-    run(x.transpose(), d, formats.gradient, out);
+    run(GemmKind::gradient, x.transpose(), d, formats.gradient, out);
   }
 
  private:
   template <class A, class B>
-  void run(const A& a, const B& b, const numerics::GemmFormat& f, Mat<float>& out) const {
-    if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
-      out.noalias() = a * b;
-    } else if (rng) {
-      numerics::gemm(a, b, f, *rng, out);
+  void run(GemmKind kind, const A& a, const B& b, const numerics::GemmFormat& f,
+           Mat<float>& out) const {
+    auto compute = [&] {
+      if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
+        out.noalias() = a * b;
+      } else if (rng) {
+        numerics::gemm(a, b, f, *rng, out);
+      } else {
+        numerics::gemm(a, b, f, out);
+      }
+    };
+    if (executor) {
+      executor->gemm(GemmOp{kind, net, a.rows(), a.cols(), b.cols(), &f}, compute);
     } else {
-      numerics::gemm(a, b, f, out);
+      compute();
     }
   }
 };

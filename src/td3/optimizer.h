@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "td3/network.h"
+#include "td3/schedule.h"
 
 namespace td3sim::td3 {
 
@@ -91,6 +92,34 @@ void optimizer_step(Dense<S>& d, const OptimizerConfig& c, int64_t t) {
                           keep);
   }
   detail::update_row<S>(d.b.row(0), d.db.row(0), d.b_state1.row(0), d.b_state2.row(0), c, t, keep);
+}
+
+// The parameters one optimizer_step changes (TS subsets leave the others alone).
+template <class S>
+int64_t updated_params(const Dense<S>& d) {
+  const auto count = [](const std::vector<uint8_t>& mask, int all) -> int64_t {
+    if (mask.empty()) return all;
+    int64_t n = 0;
+    for (uint8_t m : mask) n += m;
+    return n;
+  };
+  const int64_t cols = count(d.cols, d.out());
+  return count(d.rows, d.in()) * cols + cols;
+}
+
+// The WUU's work for `params` parameters of net `net`, as the formulas above spell it out:
+// RMSprop 4 multiplies (α v, g², (1 − α) g², lr · ratio), 3 adds, a square root and a divide;
+// reads θ, g, v and writes θ, v. Adam 7 multiplies, 4 adds, 2 specials; reads θ, g, m, v and
+// writes θ, m, v.
+inline FpOp optimizer_op(const OptimizerConfig& c, Net net, int64_t params) {
+  if (c.kind == OptimizerKind::rmsprop) return FpOp{net, params, 4, 3, 2, 3, 2};
+  return FpOp{net, params, 7, 4, 2, 4, 3};
+}
+
+// The target update of `params` parameters: soft τ θ + (1 − τ) θ' (2 multiplies, an add; reads
+// θ, θ', writes θ'), or a hard copy (reads θ, writes θ').
+inline FpOp target_update_op(Net net, int64_t params, bool hard) {
+  return hard ? FpOp{net, params, 0, 0, 0, 1, 1} : FpOp{net, params, 2, 1, 0, 2, 1};
 }
 
 }  // namespace td3sim::td3
