@@ -106,7 +106,7 @@ class Agent {
 
  private:
   Mat<float> policy(const Mat<float>& s);  // π(s) for a batch
-  void stage(Stage s, Net net);             // tells the executor; later GEMMs belong to `net`
+  void stage(Stage s, Net net);            // tells the executor; later GEMMs belong to `net`
   int64_t updated_params(const std::vector<Dense<float>*>& layers) const;
   Mat<float> concat(const Mat<float>& s, const Mat<float>& a) const;
 

@@ -48,10 +48,10 @@ struct Kernels<double> {
 // computes it; without one the code runs at once.
 template <>
 struct Kernels<float> {
-  numerics::GemmFormats formats;    // fp32 by default
-  numerics::Rng* rng = nullptr;     // for stochastic rounding
-  Executor* executor = nullptr;     // where the GEMMs run; null: here, untimed
-  Net net = Net::actor;             // the network whose GEMMs these are (set by the agent)
+  numerics::GemmFormats formats;  // fp32 by default
+  numerics::Rng* rng = nullptr;   // for stochastic rounding
+  Executor* executor = nullptr;   // where the GEMMs run; null: here, untimed
+  Net net = Net::actor;           // the network whose GEMMs these are (set by the agent)
 
   void forward(const Mat<float>& x, const Mat<float>& w, Mat<float>& out) const {
     run(GemmKind::forward, x, w, formats.forward, out);

@@ -30,22 +30,20 @@ Phase phase_of(Stage s) {
 
 const char* stage_name(Stage s) {
   static const char* const names[kStageCount] = {
-      "decision",  "sample",   "target_actor_fw", "target_critic_fw", "critic_fw",
-      "critic_loss", "critic_bp", "critic_wu",     "actor_fw",         "actor_loss",
-      "actor_bp",  "actor_wu", "target_sync"};
+      "decision",    "sample",    "target_actor_fw", "target_critic_fw", "critic_fw",
+      "critic_loss", "critic_bp", "critic_wu",       "actor_fw",         "actor_loss",
+      "actor_bp",    "actor_wu",  "target_sync"};
   return names[static_cast<int>(s)];
 }
 
 const char* phase_name(Phase p) {
-  static const char* const names[kPhaseCount] = {"decision", "sample",        "forward",
-                                                 "backward", "loss",          "weight_update",
-                                                 "target_sync"};
+  static const char* const names[kPhaseCount] = {
+      "decision", "sample", "forward", "backward", "loss", "weight_update", "target_sync"};
   return names[static_cast<int>(p)];
 }
 
 const char* net_name(Net n) {
-  static const char* const names[kNetCount] = {"actor", "actor_target", "critic",
-                                               "critic_target"};
+  static const char* const names[kNetCount] = {"actor", "actor_target", "critic", "critic_target"};
   return names[static_cast<int>(n)];
 }
 

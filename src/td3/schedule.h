@@ -32,19 +32,19 @@ class Compute {
 
 // The steps of one full iteration, in the order the agent takes them.
 enum class Stage {
-  decision,         // main actor FW on s_t (batch 1) and the exploration noise
-  sample,           // batch indices, smoothing noise and TS subsets (LFSR), batch from HBM
-  target_actor_fw,  // π'(s')
+  decision,          // main actor FW on s_t (batch 1) and the exploration noise
+  sample,            // batch indices, smoothing noise and TS subsets (LFSR), batch from HBM
+  target_actor_fw,   // π'(s')
   target_critic_fw,  // Q1', Q2' on (s', a')
-  critic_fw,        // Q1, Q2 on (s, a)
-  critic_loss,      // y, Qi − y and dL/dQi (loss unit)
-  critic_bp,        // critics' BP: deltas and weight gradients
-  critic_wu,        // optimizer step of the critics (WUU)
-  actor_fw,         // π(s), then Q1(s, π(s))
-  actor_loss,       // −mean Q1 and its gradient (loss unit)
-  actor_bp,         // dQ1/da through the critic, then the actor's BP
-  actor_wu,         // optimizer step of the actor (WUU)
-  target_sync,      // θ' ← τ θ + (1 − τ) θ' (WUU)
+  critic_fw,         // Q1, Q2 on (s, a)
+  critic_loss,       // y, Qi − y and dL/dQi (loss unit)
+  critic_bp,         // critics' BP: deltas and weight gradients
+  critic_wu,         // optimizer step of the critics (WUU)
+  actor_fw,          // π(s), then Q1(s, π(s))
+  actor_loss,        // −mean Q1 and its gradient (loss unit)
+  actor_bp,          // dQ1/da through the critic, then the actor's BP
+  actor_wu,          // optimizer step of the actor (WUU)
+  target_sync,       // θ' ← τ θ + (1 − τ) θ' (WUU)
 };
 inline constexpr int kStageCount = 13;
 
