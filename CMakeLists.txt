@@ -22,6 +22,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Debian's SystemC 2.3.4 (with TLM-2.0) ships pkg-config files, not a CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SystemC REQUIRED IMPORTED_TARGET systemc>=2.3.3)
 
 # Warnings and sanitizers for td3sim's own targets only.
 add_library(td3sim_options INTERFACE)

@@ -7,7 +7,7 @@ seed: 0                   # seeds every random stream of the run
 out_dir: ""               # run directory; empty: runs/<command>_<env>_seed<seed>
 
 run:                      # td3sim run
-  model: functional       # functional: the golden agent
+  model: systemc          # systemc: through the modelled accelerator; functional: golden agent only
   steps: 1000000          # environment steps (one full iteration each)
   eval_every: 5000        # evaluate the deterministic policy every N steps
   eval_episodes: 10       # episodes per evaluation

@@ -1,11 +1,22 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# td3sim_add_test(NAME SOURCES... LIBS...): one gtest binary, each test discovered by ctest.
+# The main of test binaries that link SystemC (warnings fail the test).
+add_library(td3sim_systemc_test_main STATIC support/systemc_main.cc)
+target_link_libraries(td3sim_systemc_test_main PUBLIC GTest::gtest PkgConfig::SystemC
+                                               PRIVATE td3sim_options)
+
+# td3sim_add_test(NAME SOURCES... LIBS... [SYSTEMC]): one gtest binary, each test discovered by
+# ctest (so each runs in its own process). SYSTEMC: for binaries that link the SystemC layers.
 function(td3sim_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SYSTEMC" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main td3sim_options)
+  if(ARG_SYSTEMC)
+    set(main td3sim_systemc_test_main)
+  else()
+    set(main GTest::gtest_main)
+  endif()
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} ${main} td3sim_options)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES)
 endfunction()

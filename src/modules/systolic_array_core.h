@@ -9,7 +9,12 @@
 //  - pe_level: registers per PE (stationary weight, input passed right, partial sum passed
 //    down), inputs skewed by one cycle per row, outputs leaving the bottom row; it computes the
 //    exact integer sums of BFP mantissas (int64 accumulators) and counts its cycles.
-// Not modelled here: double-buffered weights, several arrays, stalls on memory.
+//  - double-buffered weights: a shadow register per PE takes the next fold's tile during the
+//    first R cycles of the current fold's stream, so only the first fold pays its R load cycles:
+//    R + ceil(K/R)·ceil(N/C)·(M + R + C − 2);
+//  - P arrays: a batch split gives each array ceil(M/P) rows of A (all arrays at once, the
+//    slowest decides); an output split deals the ceil(N/C) column folds out to the arrays.
+// Not modelled here: stalls on memory (the systolic_array module adds those).
 
 #include <cstdint>
 
@@ -18,12 +23,25 @@
 namespace td3sim::modules {
 
 struct ArrayShape {
-  int rows = 16;  // R: PEs along the reduction dimension (weight rows)
-  int cols = 16;  // C: PEs along the output dimension (weight columns)
+  int rows = 16;               // R: PEs along the reduction dimension (weight rows)
+  int cols = 16;               // C: PEs along the output dimension (weight columns)
+  bool double_buffer = false;  // shadow weight registers: the next tile loads while one streams
 };
 
-// Cycles of one (M×K)·(K×N) GEMM (closed form above).
+enum class Split { batch, output };  // how a GEMM is spread over several arrays
+
+// The systolic_array module's parameters.
+struct ArrayConfig {
+  ArrayShape shape;            // one array
+  int count = 1;               // P: identical arrays working on one GEMM at a time
+  Split split = Split::batch;  // batch: rows of A; output: column folds of B
+  bool pe_level = false;       // run GEMMs with explicit operands on the clocked PE model
+};
+
+// Cycles of one (M×K)·(K×N) GEMM on one array (closed forms above).
 uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n);
+// The same on P arrays.
+uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n);
 
 using IntSums = Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

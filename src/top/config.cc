@@ -89,6 +89,10 @@ struct OneOf {
   const std::vector<std::string>& allowed;
 };
 
+struct OneOfInt {
+  std::vector<int> allowed;
+};
+
 std::string describe(double v) {
   if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<int64_t>(v));
   char buf[32];
@@ -125,6 +129,8 @@ TD3SIM_ENUM_NAMES(td3::TargetUpdate, {"soft", td3::TargetUpdate::soft},
                   {"hard", td3::TargetUpdate::hard})
 TD3SIM_ENUM_NAMES(td3::RngKind, {"lfsr16", td3::RngKind::lfsr16},
                   {"software", td3::RngKind::software})
+TD3SIM_ENUM_NAMES(modules::Split, {"batch", modules::Split::batch},
+                  {"output", modules::Split::output})
 #undef TD3SIM_ENUM_NAMES
 
 template <class E>
@@ -274,6 +280,14 @@ class Reader {
     }
   }
 
+  void check(int v, const OneOfInt& one_of) const {
+    if (std::find(one_of.allowed.begin(), one_of.allowed.end(), v) == one_of.allowed.end()) {
+      std::string allowed;
+      for (int a : one_of.allowed) allowed += (allowed.empty() ? "" : ", ") + std::to_string(a);
+      fail(std::to_string(v) + " is not allowed", allowed);
+    }
+  }
+
   void check(const std::string& v, const OneOf& one_of) const {
     if (std::find(one_of.allowed.begin(), one_of.allowed.end(), v) == one_of.allowed.end()) {
       fail("'" + v + "' is not a known value", list(one_of.allowed));
@@ -357,8 +371,95 @@ void visit(V& v, env::EnvConfig& c) {
 }
 
 template <class V>
+void visit(V& v, modules::ArrayConfig& c) {
+  v.field("rows", c.shape.rows, Range{1, 4096});
+  v.field("cols", c.shape.cols, Range{1, 4096});
+  v.field("double_buffer", c.shape.double_buffer);
+  v.field("count", c.count, Range{1, 65536});
+  v.field("split", c.split);
+  v.field("pe_level", c.pe_level);
+}
+
+template <class V>
+void visit(V& v, modules::ConverterConfig& c) {
+  v.field("elements_per_cycle", c.elements_per_cycle, Range{1, 65536});
+  v.field("latency", c.latency, Range{0, 1e6});
+}
+
+template <class V>
+void visit(V& v, modules::BramConfig& c) {
+  v.field("capacity_kib", c.capacity_kib, Range{1, 1e9});
+  v.field("word_bits", c.word_bits, Range{1, 4096});
+  v.field("ports", c.ports, Range{1, 65536});
+  v.field("latency", c.latency, Range{0, 1e6});
+}
+
+template <class V>
+void visit(V& v, modules::HbmConfig& c) {
+  v.field("channels", c.channels, Range{1, 4096});
+  v.field("bytes_per_cycle", c.bytes_per_cycle, Range{1, 65536});
+  v.field("latency", c.latency, Range{0, 1e6});
+  v.field("capacity_gib", c.capacity_gib, Range{1e-6, 1e6});
+}
+
+template <class V>
+void visit(V& v, modules::FpUnitConfig& c) {
+  v.field("multipliers", c.multipliers, Range{1, 65536});
+  v.field("adders", c.adders, Range{1, 65536});
+  v.field("special_units", c.special_units, Range{1, 65536});
+  v.field("lanes", c.lanes, Range{1, 1 << 20});
+  v.field("latency", c.latency, Range{0, 1e6});
+}
+
+template <class V>
+void visit(V& v, modules::NoiseConfig& c) {
+  v.field("words_per_cycle", c.words_per_cycle, Range{1, 65536});
+  v.field("words_per_uniform", c.words_per_uniform, Range{1, 64});
+  v.field("words_per_normal", c.words_per_normal, Range{1, 64});
+}
+
+template <class V>
+void visit(V& v, env::PcieConfig& c) {
+  v.field("generation", c.generation, Range{1, 5});
+  v.field("lanes", c.lanes, OneOfInt{{1, 2, 4, 8, 16}});
+  v.field("efficiency", c.efficiency, Range{0.01, 1});
+  v.field("latency_ns", c.latency_ns, Range{0, 1e9});
+}
+
+const std::vector<std::string>& step_time_names() {
+  static const std::vector<std::string> names = {"config", "measured"};
+  return names;
+}
+
+template <class V>
+void visit(V& v, HostConfig& c) {
+  v.field("step_time", c.step_time, OneOf{step_time_names()});
+  v.field("step_us", c.step_us, Range{0, 1e9});
+}
+
+template <class V>
 void visit(V& v, HwConfig& c) {
   v.field("clock_mhz", c.clock_mhz, Range{1, 2000});
+  v.section("array", c.array);
+  v.section("converter", c.converter);
+  v.section("weight_buffer", c.weight_buffer);
+  v.section("intermediate_buffer", c.intermediate_buffer);
+  v.section("gradient_buffer", c.gradient_buffer);
+  v.section("hbm", c.hbm);
+  v.section("loss_unit", c.loss_unit);
+  v.section("wuu", c.wuu);
+  v.section("noise", c.noise);
+  v.section("pcie", c.pcie);
+  v.section("host", c.host);
+  v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
+}
+
+template <class V>
+void visit(V& v, modules::TraceConfig& c) {
+  v.field("enabled", c.enabled);
+  v.field("first_iteration", c.first_iteration, Range{0, 1e12});
+  v.field("iterations", c.iterations, Range{1, 1e9});
+  v.field("path", c.path);
 }
 
 template <class V>
@@ -419,7 +520,7 @@ void visit(V& v, td3::Td3Config& c) {
 }
 
 const std::vector<std::string>& model_names() {
-  static const std::vector<std::string> names = {"functional"};
+  static const std::vector<std::string> names = {"systemc", "functional"};
   return names;
 }
 
@@ -431,6 +532,7 @@ void visit(V& v, RunConfig& c) {
   v.field("eval_episodes", c.eval_episodes, Range{1, 1e6});
   v.field("checkpoint_every", c.checkpoint_every, Range{0, 1e12});
   v.field("progress_seconds", c.progress_seconds, Range{0, 3600});
+  v.field("cycles_every", c.cycles_every, Range{1, 1e12});
 }
 
 template <class V>
@@ -448,6 +550,7 @@ void visit(V& v, Config& c) {
   v.section("td3", c.td3);
   v.section("run", c.run);
   v.section("rollout", c.rollout);
+  v.section("trace", c.trace);
 }
 
 // ---- loading and composing ------------------------------------------------------------------

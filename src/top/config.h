@@ -13,6 +13,14 @@
 #include <vector>
 
 #include "env_bridge/environment.h"
+#include "env_bridge/pcie_bridge.h"
+#include "modules/bram_buffer.h"
+#include "modules/fp_bfp_converter.h"
+#include "modules/fp_unit.h"
+#include "modules/hbm_replay_buffer.h"
+#include "modules/lfsr_noise.h"
+#include "modules/systolic_array_core.h"
+#include "modules/tracer.h"
 #include "td3/agent.h"
 
 namespace td3sim {
@@ -22,9 +30,28 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Accelerator parameters shared by every hardware module (configs/hw/*.yaml).
+// The host's side of a full iteration (configs/hw/*.yaml, key host).
+struct HostConfig {
+  std::string step_time = "config";  // config: step_us for every env step (reproducible FIPS);
+                                     // measured: the MuJoCo step's own wall time
+  double step_us = 50.0;             // host time per env step: MuJoCo step, reward, bookkeeping
+};
+
+// The accelerator (configs/hw/*.yaml): one struct per module, read and checked in config.cc.
 struct HwConfig {
-  double clock_mhz = 160.0;  // accelerator clock (the paper's U50 build runs at 160 MHz)
+  double clock_mhz = 160.0;            // accelerator clock (the paper's U50 build runs at 160 MHz)
+  modules::ArrayConfig array;          // systolic_array
+  modules::ConverterConfig converter;  // fp_bfp_converter
+  modules::BramConfig weight_buffer{4096, 32, 16, 2};  // bram_buffer: weights, targets, optimizer
+  modules::BramConfig intermediate_buffer{2048, 32, 16, 2};  // activations, deltas, batch
+  modules::BramConfig gradient_buffer{1024, 32, 16, 2};      // weight gradients until the WU
+  modules::HbmConfig hbm;                                    // hbm_replay_buffer
+  modules::FpUnitConfig loss_unit{1, 1, 1, 1, 12};           // the paper: one multiplier, one adder
+  modules::FpUnitConfig wuu{2, 1, 1, 1, 12};  // the paper: two multipliers, one adder
+  modules::NoiseConfig noise;                 // lfsr_noise
+  env::PcieConfig pcie;                       // pcie_bridge
+  HostConfig host;                            // the host loop
+  int64_t quantum_cycles = 100000;            // the host's TLM quantum, in accelerator cycles
 };
 
 // `td3sim rollout`: play fixed policies in an environment, no learning.
@@ -35,12 +62,14 @@ struct RolloutConfig {
 
 // `td3sim run`: a learning run.
 struct RunConfig {
-  std::string model = "functional";   // functional: the golden agent (plain C++)
+  std::string model = "systemc";      // systemc: through the modelled accelerator;
+                                      // functional: the golden agent alone (no timing)
   int64_t steps = 1000000;            // environment steps (one full iteration each)
   int64_t eval_every = 5000;          // evaluate the deterministic policy every N steps
   int eval_episodes = 10;             // episodes per evaluation
   int64_t checkpoint_every = 100000;  // checkpoint every N steps (0: only at the end)
   double progress_seconds = 1.0;      // how often the progress line is refreshed
+  int64_t cycles_every = 1;           // systemc: a cycles.csv row every N training iterations
 };
 
 struct Config {
@@ -51,6 +80,7 @@ struct Config {
   td3::Td3Config td3;  // the agent: hyperparameters, critic topology, number formats (configs/td3/)
   RunConfig run;
   RolloutConfig rollout;
+  modules::TraceConfig trace;  // VCD of a window of iterations (systemc model)
 };
 
 // One `--set key.path=value` (or an option that stands for one, such as --seed).

@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sysc/kernel/sc_externs.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -13,6 +14,9 @@
 #include <iostream>
 
 #include "env_bridge/environment.h"
+#include "modules/report.h"
+#include "modules/systolic_array_core.h"
+#include "numerics/random.h"
 #include "top/config.h"
 #include "top/rollout.h"
 #include "top/run_dir.h"
@@ -173,6 +177,79 @@ int run_rollout(const ConfigOptions& options, bool force) {
   return 0;
 }
 
+int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill, bool as_json) {
+  const Config config = options.load();
+  env::Environment::make(config.env);  // a bad model fails before anything runs
+  if (fill <= 0) fill = config.td3.batch_size;
+  const nlohmann::json r = estimate(config, iterations, fill);
+  if (as_json) {
+    std::printf("%s\n", r.dump(2).c_str());
+    return 0;
+  }
+  const modules::ArrayConfig& a = config.hw.array;
+  std::printf(
+      "estimate: %s, %d array(s) of %dx%d at %g MHz, %lld iterations after %lld fill "
+      "steps\n",
+      config.env.name.c_str(), a.count, a.shape.rows, a.shape.cols, config.hw.clock_mhz,
+      static_cast<long long>(iterations), static_cast<long long>(fill));
+  std::printf("FIPS %.1f (%.1f us per full iteration)\n", r["fips"].get<double>(),
+              r["seconds_per_iteration"].get<double>() * 1e6);
+  const double total = r["cycles_per_iteration"]["total"];
+  std::printf("%-14s %14s %12s %7s\n", "phase", "cycles/iter", "us/iter", "share");
+  for (const auto& [name, cycles] : r["cycles_per_iteration"]["by_phase"].items()) {
+    const double c = cycles.get<double>();
+    std::printf("%-14s %14.1f %12.2f %6.1f%%\n", name.c_str(), c,
+                r["seconds_per_iteration_by_phase"][name].get<double>() * 1e6,
+                total > 0 ? 100.0 * c / total : 0.0);
+  }
+  std::printf("array utilisation while busy %.1f%%\n",
+              100.0 * r["array"]["utilisation_while_busy"].get<double>());
+  return 0;
+}
+
+struct GemmOptions {
+  int rows = 16, cols = 16, count = 1;
+  int64_t m = 256, k = 256, n = 256;
+  bool pe_level = false, double_buffer = false;
+  std::string split = "batch";
+  double mhz = 160.0;
+};
+
+int run_gemm(const GemmOptions& g) {
+  modules::ArrayConfig a;
+  a.shape = {g.rows, g.cols, g.double_buffer};
+  a.count = g.count;
+  a.split = g.split == "output" ? modules::Split::output : modules::Split::batch;
+  const uint64_t cycles = modules::gemm_cycles(a, g.m, g.k, g.n);
+  const double pes = static_cast<double>(g.count) * g.rows * g.cols;
+  const double macs = static_cast<double>(g.m) * g.k * g.n;
+  std::printf("gemm (%lld x %lld) * (%lld x %lld) on %d array(s) of %dx%d, %s split%s\n",
+              static_cast<long long>(g.m), static_cast<long long>(g.k), static_cast<long long>(g.k),
+              static_cast<long long>(g.n), g.count, g.rows, g.cols, g.split.c_str(),
+              g.double_buffer ? ", double-buffered weights" : "");
+  std::printf("cycles %llu (%.3f us at %g MHz), utilisation %.1f%%\n",
+              static_cast<unsigned long long>(cycles), cycles / g.mhz, g.mhz,
+              cycles ? 100.0 * macs / (pes * static_cast<double>(cycles)) : 0.0);
+  if (!g.pe_level) return 0;
+  if (g.count != 1) throw ConfigError("--pe-level: runs one array (allowed: --count 1)");
+  if (macs > 1e9) throw ConfigError("--pe-level: at most 1e9 MACs (the clocked model is slow)");
+  numerics::Rng rng(1);
+  auto random = [&](int64_t r, int64_t c) {
+    numerics::IntMatrix x(r, c);
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      x.data()[i] = static_cast<int32_t>(rng.uniform(-2047, 2048));
+    }
+    return x;
+  };
+  const numerics::IntMatrix A = random(g.m, g.k), B = random(g.k, g.n);
+  const modules::PeLevelResult r = modules::pe_level_gemm(a.shape, A, B);
+  const bool exact = r.sums == A.cast<int64_t>() * B.cast<int64_t>();
+  std::printf("pe_level: cycles %llu (%s the closed form), sums %s the exact product\n",
+              static_cast<unsigned long long>(r.cycles), r.cycles == cycles ? "equal to" : "NOT",
+              exact ? "equal" : "DIFFER FROM");
+  return r.cycles == cycles && exact ? 0 : 1;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"td3sim: a cycle-approximate SystemC/TLM-2.0 simulator of the TD3lite accelerator"};
   app.require_subcommand(1);
@@ -214,7 +291,9 @@ int run(int argc, char** argv) {
   std::string resume_dir;
   bool run_force = false;
   run_options.add_to(*run_cmd);
-  run_options.add_key(*run_cmd, "--model", "run.model", "functional (the golden agent)");
+  run_options.add_key(*run_cmd, "--model", "run.model",
+                      "systemc (through the modelled accelerator: FIPS, cycles, trace) or "
+                      "functional (the golden agent alone)");
   run_options.add_key(*run_cmd, "--steps", "run.steps", "environment steps to train for");
   run_options.add_key(*run_cmd, "--seed", "seed", "seed of every random stream");
   run_options.add_key(*run_cmd, "-o,--out", "out_dir",
@@ -226,6 +305,53 @@ int run(int argc, char** argv) {
       ->type_name("DIR");
   run_cmd->add_flag("--force", run_force, "overwrite results already in the run directory");
 
+  CLI::App* estimate_cmd = app.add_subcommand(
+      "estimate",
+      "FIPS and where every cycle goes, from N full iterations through the SystemC model "
+      "after a short replay fill (no run directory)");
+  ConfigOptions estimate_options;
+  int64_t iterations = 100, fill = 0;
+  bool as_json = false;
+  estimate_options.add_to(*estimate_cmd);
+  estimate_cmd->add_option("-n,--iterations", iterations, "full iterations to time")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000000}))
+      ->capture_default_str();
+  estimate_cmd->add_option("--fill", fill, "random steps before them (default: the batch size)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1000000000}));
+  estimate_options.add_key(*estimate_cmd, "--seed", "seed", "seed of every random stream");
+  estimate_cmd->add_flag("--json", as_json, "print the whole report as JSON");
+
+  CLI::App* gemm_cmd = app.add_subcommand(
+      "gemm", "cycles and utilisation of one (M x K) * (K x N) GEMM on the array");
+  GemmOptions gemm;
+  gemm_cmd->add_option("--rows", gemm.rows, "R: PE rows")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  gemm_cmd->add_option("--cols", gemm.cols, "C: PE columns")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  gemm_cmd->add_option("--count", gemm.count, "P: arrays")
+      ->check(CLI::Range(1, 65536))
+      ->capture_default_str();
+  gemm_cmd->add_option("--split", gemm.split, "how P arrays share the GEMM")
+      ->check(CLI::IsMember({"batch", "output"}))
+      ->capture_default_str();
+  gemm_cmd->add_option("--m", gemm.m, "M: rows of A (the batch)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
+      ->capture_default_str();
+  gemm_cmd->add_option("--k", gemm.k, "K: the reduction")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
+      ->capture_default_str();
+  gemm_cmd->add_option("--n", gemm.n, "N: columns of B")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
+      ->capture_default_str();
+  gemm_cmd->add_option("--mhz", gemm.mhz, "clock")
+      ->check(CLI::Range(1.0, 2000.0))
+      ->capture_default_str();
+  gemm_cmd->add_flag("--double-buffer", gemm.double_buffer, "shadow weight registers");
+  gemm_cmd->add_flag("--pe-level", gemm.pe_level,
+                     "also run the clocked PE model on random BFP12 mantissas and check it");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -236,6 +362,7 @@ int run(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("td3sim"));
   spdlog::set_pattern("[%l] %v");
   spdlog::set_level(spdlog::level::from_str(log_level));
+  modules::route_systemc_reports_to_spdlog();
   mju_user_warning = [](const char* msg) { spdlog::warn("MuJoCo: {}", msg); };
 
   if (envs->parsed()) return list_envs();
@@ -244,13 +371,16 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (run_cmd->parsed()) return run_learning(run_options, resume_dir, run_force);
+  if (estimate_cmd->parsed()) return run_estimate(estimate_options, iterations, fill, as_json);
+  if (gemm_cmd->parsed()) return run_gemm(gemm);
   return run_rollout(rollout_options, force);
 }
 
 }  // namespace
 }  // namespace td3sim
 
-int main(int argc, char** argv) {
+// SystemC's entry point, called by sc_elab_and_sim.
+int sc_main(int argc, char** argv) {
   try {
     return td3sim::run(argc, argv);
   } catch (const td3sim::ConfigError& e) {
@@ -259,8 +389,17 @@ int main(int argc, char** argv) {
   } catch (const td3sim::env::EnvError& e) {
     std::fprintf(stderr, "td3sim: error: %s\n", e.what());
     return 2;
+  } catch (const std::invalid_argument& e) {  // a module's parameters that cannot work
+    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "td3sim: internal error: %s\n", e.what());
     return 1;
   }
+}
+
+// Our own main, so that SystemC's banner is off before the kernel starts.
+int main(int argc, char** argv) {
+  setenv("SYSTEMC_DISABLE_COPYRIGHT_MESSAGE", "1", 0);
+  return sc_core::sc_elab_and_sim(argc, argv);
 }

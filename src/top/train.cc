@@ -14,6 +14,7 @@
 #include "td3/agent.h"
 #include "top/npy.h"
 #include "top/run_dir.h"
+#include "top/td3lite_top.h"
 
 namespace td3sim {
 
@@ -46,6 +47,69 @@ void truncate_csv(const fs::path& path, int64_t rows) {
   write_file_atomic(path.string(), text);
 }
 
+// One full iteration of Algorithm 1 (paper Fig. 3): decision, env step, store, and one
+// training iteration once the random start steps are over. With `top` each part crosses the
+// modelled accelerator; without, the golden agent does it directly. Both compute the same.
+struct Iteration {
+  env::StepResult result;
+  std::vector<float> next_obs;
+  bool trained = false;
+};
+
+Iteration full_iteration(env::Environment& env, td3::Agent& agent, Td3liteTop* top,
+                         const std::vector<float>& obs, int64_t step) {
+  const bool random = step < agent.config().start_steps;
+  Iteration it;
+  if (top) top->begin_iteration(step);
+  const std::vector<float> a = top      ? top->decide(obs, random)
+                               : random ? agent.random_action()
+                                        : agent.explore(obs);
+  const auto t0 = std::chrono::steady_clock::now();
+  it.result = env.step(to_double(a));
+  if (top) {
+    top->host_step(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  it.next_obs = to_float(it.result.obs);
+  const float r = static_cast<float>(it.result.reward);
+  if (top) {
+    top->store(obs, a, r, it.next_obs, it.result.terminated);
+  } else {
+    agent.store(obs, a, r, it.next_obs, it.result.terminated);
+  }
+  it.trained = !random;
+  if (it.trained) {
+    if (top) {
+      top->train();
+    } else {
+      agent.train();
+    }
+  }
+  if (top) top->end_iteration();
+  return it;
+}
+
+std::string trace_path(const Config& c, const fs::path& run_dir) {
+  if (!c.trace.path.empty()) return c.trace.path;
+  return (fs::path("traces") / (run_dir.filename().string() + ".vcd")).string();
+}
+
+std::string cycles_header() {
+  std::string h = "step,total";
+  for (const auto& [name, cycles] : IterationTime{}.phase_cycles(160)) h += "," + name;
+  return h + "\n";
+}
+
+float max_action(const env::Environment& env) {
+  const auto lo = env.action_low(), hi = env.action_high();
+  for (size_t i = 0; i < hi.size(); ++i) {
+    if (hi[i] != hi[0] || lo[i] != -hi[0]) {
+      throw env::EnvError(env.spec().name +
+                          ": TD3 needs a symmetric action box with one bound for all actuators");
+    }
+  }
+  return static_cast<float>(hi[0]);
+}
+
 class Trainer {
  public:
   Trainer(const Config& config, const std::string& dir)
@@ -54,9 +118,24 @@ class Trainer {
         env_(env::Environment::make(config.env)),
         eval_env_(env::Environment::make(config.env)),
         agent_(config.td3, env_->spec().obs_dim, env_->spec().act_dim, max_action(*env_),
-               config.seed) {}
+               config.seed) {
+    if (config.run.model == "systemc") {
+      top_ = std::make_unique<Td3liteTop>("td3lite", config, agent_, trace_path(config, dir_));
+    }
+  }
 
   bool run(const TrainOptions& options) {
+    bool finished = false;
+    if (top_) {
+      top_->run([&] { finished = loop(options); });
+    } else {
+      finished = loop(options);
+    }
+    return finished;
+  }
+
+ private:
+  bool loop(const TrainOptions& options) {
     if (options.resume) {
       load_checkpoint();
     } else {
@@ -64,6 +143,7 @@ class Trainer {
                         "episode,step,return,length,terminated,truncated\n");
       write_file_atomic((dir_ / "eval.csv").string(),
                         "step,mean_return,std_return,min_return,max_return,mean_length\n");
+      if (top_) write_file_atomic((dir_ / "cycles.csv").string(), cycles_header());
       obs_ = to_float(env_->reset(config_.seed));
       evaluate();
     }
@@ -71,19 +151,17 @@ class Trainer {
     const int64_t first_step = step_;
     auto last_progress = start;
     const int64_t steps = config_.run.steps;
-    const td3::Td3Config& t = config_.td3;
 
     while (step_ < steps) {
       if (options.stop && options.stop->load()) break;
-      const std::vector<float> a =
-          step_ < t.start_steps ? agent_.random_action() : agent_.explore(obs_);
-      const env::StepResult r = env_->step(to_double(a));
-      std::vector<float> s2 = to_float(r.obs);
-      agent_.store(obs_, a, static_cast<float>(r.reward), s2, r.terminated);
-      obs_ = std::move(s2);
+      Iteration it = full_iteration(*env_, agent_, top_.get(), obs_, step_);
+      const env::StepResult& r = it.result;
+      obs_ = std::move(it.next_obs);
       episode_return_ += r.reward;
       ++episode_length_;
-      if (step_ >= t.start_steps) agent_.train();
+      if (top_ && it.trained && top_->training_iterations() % config_.run.cycles_every == 0) {
+        write_cycles_row();
+      }
       ++step_;
 
       if (r.terminated || r.truncated) end_episode(r.terminated, r.truncated);
@@ -108,18 +186,6 @@ class Trainer {
     return step_ >= steps;
   }
 
- private:
-  static float max_action(const env::Environment& env) {
-    const auto lo = env.action_low(), hi = env.action_high();
-    for (size_t i = 0; i < hi.size(); ++i) {
-      if (hi[i] != hi[0] || lo[i] != -hi[0]) {
-        throw env::EnvError(env.spec().name +
-                            ": TD3 needs a symmetric action box with one bound for all actuators");
-      }
-    }
-    return static_cast<float>(hi[0]);
-  }
-
   void end_episode(bool terminated, bool truncated) {
     char row[160];
     std::snprintf(row, sizeof row, "%lld,%lld,%.9g,%d,%d,%d\n", static_cast<long long>(episode_),
@@ -133,6 +199,21 @@ class Trainer {
     episode_return_ = 0.0;
     episode_length_ = 0;
     obs_ = to_float(env_->reset());
+  }
+
+  void write_cycles_row() {
+    const IterationTime& t = top_->last_iteration();
+    const double mhz = config_.hw.clock_mhz;
+    std::string row = std::to_string(step_);
+    char cell[40];
+    std::snprintf(cell, sizeof cell, ",%.10g", t.seconds(mhz) * mhz * 1e6);
+    row += cell;
+    for (const auto& [name, cycles] : t.phase_cycles(mhz)) {
+      std::snprintf(cell, sizeof cell, ",%.10g", cycles);
+      row += cell;
+    }
+    append("cycles.csv", row + "\n");
+    ++cycles_rows_;
   }
 
   void evaluate() {
@@ -196,6 +277,7 @@ class Trainer {
     s["evaluations"] = eval_rows_;
     s["wall_seconds_this_session"] = seconds;
     s["steps_per_second_this_session"] = seconds > 0 ? steps_done / seconds : 0.0;
+    if (top_) s["accelerator"] = top_->report();
     write_file_atomic((dir_ / "summary.json").string(), s.dump(2) + "\n");
   }
 
@@ -283,6 +365,10 @@ class Trainer {
     m["last_eval"] = last_eval_;
     m["metrics_rows"] = metrics_rows_;
     m["eval_rows"] = eval_rows_;
+    if (top_) {
+      m["cycles_rows"] = cycles_rows_;
+      m["accelerator"] = top_->save();
+    }
     m["agent"] = {{"iterations", agent_.iterations()},
                   {"actor_steps", agent_.actor_steps()},
                   {"critic_steps", agent_.critic_steps()},
@@ -365,14 +451,25 @@ class Trainer {
     eval_rows_ = m["eval_rows"];
     truncate_csv(dir_ / "metrics.csv", metrics_rows_);
     truncate_csv(dir_ / "eval.csv", eval_rows_);
+    if (top_) {
+      if (!m.contains("accelerator")) {
+        throw ConfigError(
+            "--resume: the checkpoint was written by --model functional; resume it "
+            "with --model functional");
+      }
+      top_->restore(m["accelerator"]);
+      cycles_rows_ = m["cycles_rows"];
+      truncate_csv(dir_ / "cycles.csv", cycles_rows_);
+    }
   }
 
   Config config_;
   fs::path dir_;
   std::unique_ptr<env::Environment> env_, eval_env_;
   td3::Agent agent_;
+  std::unique_ptr<Td3liteTop> top_;  // --model systemc
   std::vector<float> obs_;
-  int64_t step_ = 0, episode_ = 0, metrics_rows_ = 0, eval_rows_ = 0;
+  int64_t step_ = 0, episode_ = 0, metrics_rows_ = 0, eval_rows_ = 0, cycles_rows_ = 0;
   double episode_return_ = 0.0;
   int episode_length_ = 0;
   double last_return_ = 0.0, last_eval_ = 0.0;
@@ -385,6 +482,23 @@ class Trainer {
 bool train(const Config& config, const std::string& run_dir, const TrainOptions& options) {
   Trainer trainer(config, run_dir);
   return trainer.run(options);
+}
+
+json estimate(const Config& config, int64_t iterations, int64_t fill) {
+  Config c = config;
+  c.td3.start_steps = static_cast<int>(fill);
+  std::unique_ptr<env::Environment> env = env::Environment::make(c.env);
+  td3::Agent agent(c.td3, env->spec().obs_dim, env->spec().act_dim, max_action(*env), c.seed);
+  Td3liteTop top("td3lite", c, agent, trace_path(c, "estimate"));
+  top.run([&] {
+    std::vector<float> obs = to_float(env->reset(c.seed));
+    for (int64_t step = 0; step < fill + iterations; ++step) {
+      Iteration it = full_iteration(*env, agent, &top, obs, step);
+      obs = it.result.terminated || it.result.truncated ? to_float(env->reset())
+                                                        : std::move(it.next_obs);
+    }
+  });
+  return top.report();
 }
 
 }  // namespace td3sim

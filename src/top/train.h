@@ -1,5 +1,5 @@
 #pragma once
-// `td3sim run --model functional`: the host loop of Algorithm 1 around the golden agent, with
+// `td3sim run`: the host loop of Algorithm 1 around the golden agent, with
 // evaluation, per-episode metrics, checkpoints and bit-exact resume.
 //
 // Per environment step t (0-based): a_t is uniform while t < start_steps, else π(s_t) plus
@@ -9,10 +9,13 @@
 // with seed + 100 each time, so every evaluation sees the same start states.
 //
 // Run directory: config.yaml, metrics.csv (one row per episode), eval.csv (one row per
-// evaluation), summary.json, checkpoint/ (manifest.json + .npy files). metrics.csv and eval.csv
+// evaluation), summary.json, checkpoint/ (manifest.json + .npy files); with --model systemc
+// also cycles.csv (the time of every cycles_every-th training iteration by phase) and the
+// accelerator's report in summary.json. metrics.csv and eval.csv
 // hold no wall-clock values, so equal runs give equal files.
 
 #include <atomic>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "top/config.h"
@@ -26,5 +29,11 @@ struct TrainOptions {
 
 // Returns true when the run reached config.run.steps, false when it was stopped.
 bool train(const Config& config, const std::string& run_dir, const TrainOptions& options);
+
+// `td3sim estimate`: `fill` random steps into the replay buffer, then `iterations` full
+// iterations through the SystemC model (learning as in a run); returns the accelerator's report
+// over those iterations (FIPS, time by phase and by unit). Writes nothing except a trace when
+// config.trace asks for one.
+nlohmann::json estimate(const Config& config, int64_t iterations, int64_t fill);
 
 }  // namespace td3sim

@@ -1,1 +1,1 @@
-td3sim_add_test(config_test SOURCES config_test.cc LIBS td3sim_top)
+td3sim_add_test(config_test SOURCES config_test.cc LIBS td3sim_top SYSTEMC)

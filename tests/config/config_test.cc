@@ -124,9 +124,9 @@ TEST_F(ConfigTest, UnknownKeySuggestsTheNearestAndListsTheAllowed) {
 
 TEST_F(ConfigTest, UnknownKeyWithoutCloseMatchHasNoSuggestion) {
   const std::string run = write("run.yaml", "frobnicate: 1\n");
-  EXPECT_EQ(
-      error_of(run),
-      run + ":1: frobnicate: unknown key (allowed: seed, out_dir, env, hw, td3, run, rollout)");
+  EXPECT_EQ(error_of(run), run +
+                               ":1: frobnicate: unknown key (allowed: seed, out_dir, env, hw, td3, "
+                               "run, rollout, trace)");
 }
 
 TEST_F(ConfigTest, UnknownKeyInAnIncludedFileNamesThatFile) {

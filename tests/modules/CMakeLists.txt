@@ -1,1 +1,1 @@
-td3sim_add_test(modules_test SOURCES systolic_array_test.cc LIBS td3sim_modules)
+td3sim_add_test(modules_test SOURCES systolic_array_test.cc LIBS td3sim_modules SYSTEMC)

@@ -1,0 +1,70 @@
+#include "modules/bram_buffer.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace td3sim::modules {
+
+namespace {
+
+int64_t ceil_div(int64_t a, int64_t b) {
+  return (a + b - 1) / b;
+}
+
+}  // namespace
+
+BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
+                       const ClockDomain& clock)
+    : sc_module(name), config_(config), clock_(clock) {
+  if (config.capacity_kib < 1 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
+    throw std::invalid_argument(std::string(basename()) +
+                                ": capacity_kib, word_bits and ports >= 1, latency >= 0");
+  }
+  socket.register_b_transport(this, &BramBuffer::b_transport);
+}
+
+void BramBuffer::reserve(const std::string& region, int64_t bytes) {
+  if (reserved_ + bytes > capacity_bytes()) {
+    throw std::invalid_argument(
+        std::string(basename()) + ": region '" + region + "' of " + std::to_string(bytes) +
+        " bytes does not fit (" + std::to_string(capacity_bytes() - reserved_) + " of " +
+        std::to_string(capacity_bytes()) + " bytes left); raise capacity_kib");
+  }
+  reserved_ += bytes;
+  peak_ = std::max(peak_, occupancy_bytes());
+}
+
+void BramBuffer::fill(int64_t bytes) {
+  dynamic_ += bytes;
+  peak_ = std::max(peak_, occupancy_bytes());
+}
+
+uint64_t BramBuffer::cycles(int64_t bytes) const {
+  if (bytes <= 0) return 0;
+  const int64_t words = ceil_div(bytes * 8, config_.word_bits);
+  return static_cast<uint64_t>(config_.latency + ceil_div(words, config_.ports));
+}
+
+int64_t BramBuffer::bram36() const {
+  const int64_t banks = ceil_div(config_.ports, 2);
+  const int64_t depth = ceil_div(ceil_div(capacity_bytes() * 8, config_.word_bits), banks);
+  return banks * ceil_div(config_.word_bits, 36) * ceil_div(depth, 1024);
+}
+
+void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+  const int64_t bytes = trans.get_data_length();
+  const uint64_t c = cycles(bytes);
+  if (trans.is_read()) {
+    stats_.count("bytes_read", static_cast<uint64_t>(bytes));
+  } else if (trans.is_write()) {
+    stats_.count("bytes_written", static_cast<uint64_t>(bytes));
+  } else {
+    trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
+    return;
+  }
+  stats_.busy(c);
+  delay += clock_.time(c);
+  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+}
+
+}  // namespace td3sim::modules

@@ -1,0 +1,58 @@
+#pragma once
+// bram_buffer: an on-chip buffer of BRAM36 blocks (three instances: weight, intermediate,
+// gradient). Contract: a read or write of data_length bytes moves ceil(bytes·8 / word_bits)
+// words through `ports` ports, one word per port per cycle, after `latency` cycles; the cycles
+// are added to the delay. The data stay in the agent's matrices (the golden state), which the
+// buffer holds by reference: it models capacity, placement (named regions), occupancy and port
+// traffic, not storage. A region that does not fit is an error at construction.
+
+#include <tlm_utils/simple_target_socket.h>
+#include <string>
+#include <systemc>
+#include <vector>
+
+#include "modules/clock.h"
+#include "modules/unit.h"
+
+namespace td3sim::modules {
+
+struct BramConfig {
+  int64_t capacity_kib = 2048;  // usable capacity in KiB
+  int word_bits = 32;           // width of one port
+  int ports = 16;               // words per cycle over all ports (banks × 2 ports per BRAM36)
+  int latency = 2;              // read latency in cycles
+};
+
+class BramBuffer : public sc_core::sc_module {
+ public:
+  tlm_utils::simple_target_socket<BramBuffer> socket{"socket"};
+
+  BramBuffer(sc_core::sc_module_name name, const BramConfig& config, const ClockDomain& clock);
+
+  // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
+  void reserve(const std::string& region, int64_t bytes);
+  uint64_t cycles(int64_t bytes) const;
+  int64_t capacity_bytes() const { return config_.capacity_kib * 1024; }
+  int64_t reserved_bytes() const { return reserved_; }
+  // The dynamic part of the occupancy (the intermediate results of one iteration).
+  void fill(int64_t bytes);
+  void drain() { dynamic_ = 0; }
+  int64_t occupancy_bytes() const { return reserved_ + dynamic_; }
+  int64_t peak_bytes() const { return peak_; }
+  // BRAM36 blocks: ceil(ports / 2) banks (a BRAM36 has two ports), each ceil(word_bits / 36)
+  // wide and ceil(bank depth / 1024) deep (1024 × 36 bits per block).
+  int64_t bram36() const;
+  UnitStats& stats() { return stats_; }
+  const UnitStats& stats() const { return stats_; }
+  const BramConfig& config() const { return config_; }
+
+ private:
+  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+
+  BramConfig config_;
+  ClockDomain clock_;
+  UnitStats stats_;
+  int64_t reserved_ = 0, dynamic_ = 0, peak_ = 0;
+};
+
+}  // namespace td3sim::modules

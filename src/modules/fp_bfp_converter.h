@@ -1,0 +1,41 @@
+#pragma once
+// fp_bfp_converter: takes blocks of fp32 values to BFP on their way into the systolic array
+// (max-exponent search, mantissa alignment and rounding). Contract: one transaction converts
+// `elements` values (OpExtension kind convert) in latency + ceil(elements / elements_per_cycle)
+// cycles, added to the delay. The numbers themselves are quantized inside the GEMM's own code
+// (numerics/), so this unit only times and counts. Not modelled: the back conversion, which the
+// array's output stage does with its one scaling per result.
+
+#include <tlm_utils/simple_target_socket.h>
+#include <systemc>
+
+#include "modules/clock.h"
+#include "modules/op_extension.h"
+#include "modules/unit.h"
+
+namespace td3sim::modules {
+
+struct ConverterConfig {
+  int elements_per_cycle = 16;  // values converted per cycle (one array edge's worth)
+  int latency = 4;              // pipeline depth in cycles: max search, shift, round
+};
+
+class FpBfpConverter : public sc_core::sc_module {
+ public:
+  tlm_utils::simple_target_socket<FpBfpConverter> socket{"socket"};
+
+  FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
+                 const ClockDomain& clock);
+  uint64_t cycles(int64_t elements) const;
+  UnitStats& stats() { return stats_; }
+  const UnitStats& stats() const { return stats_; }
+
+ private:
+  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+
+  ConverterConfig config_;
+  ClockDomain clock_;
+  UnitStats stats_;
+};
+
+}  // namespace td3sim::modules

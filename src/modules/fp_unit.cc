@@ -1,0 +1,49 @@
+#include "modules/fp_unit.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace td3sim::modules {
+
+namespace {
+
+int64_t ceil_div(int64_t a, int64_t b) {
+  return (a + b - 1) / b;
+}
+
+}  // namespace
+
+FpUnit::FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock)
+    : sc_module(name), config_(config), clock_(clock) {
+  if (config.multipliers < 1 || config.adders < 1 || config.special_units < 1 || config.lanes < 1 ||
+      config.latency < 0) {
+    throw std::invalid_argument(std::string(basename()) +
+                                ": multipliers, adders, special_units, lanes >= 1, latency >= 0");
+  }
+  socket.register_b_transport(this, &FpUnit::b_transport);
+}
+
+uint64_t FpUnit::cycles(const td3::FpOp& op) const {
+  if (op.elements <= 0) return 0;
+  const int64_t per_element =
+      std::max({ceil_div(op.multiplies, config_.multipliers), ceil_div(op.adds, config_.adders),
+                ceil_div(op.specials, config_.special_units), int64_t{1}});
+  return static_cast<uint64_t>(config_.latency +
+                               ceil_div(op.elements, config_.lanes) * per_element);
+}
+
+void FpUnit::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+  OpExtension* op = op_of(trans);
+  if (!op) return;
+  if (op->compute) (*op->compute)();
+  const td3::FpOp& f = op->fp;
+  op->cycles = cycles(f);
+  stats_.busy(op->cycles);
+  stats_.count("fp32_multiplies", static_cast<uint64_t>(f.elements * f.multiplies));
+  stats_.count("fp32_adds", static_cast<uint64_t>(f.elements * f.adds));
+  stats_.count("fp32_specials", static_cast<uint64_t>(f.elements * f.specials));
+  delay += clock_.time(op->cycles);
+  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+}
+
+}  // namespace td3sim::modules

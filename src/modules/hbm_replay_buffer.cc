@@ -1,0 +1,105 @@
+#include "modules/hbm_replay_buffer.h"
+
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+namespace td3sim::modules {
+
+namespace {
+
+int64_t ceil_div(int64_t a, int64_t b) {
+  return (a + b - 1) / b;
+}
+
+}  // namespace
+
+HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config,
+                                 const ClockDomain& clock, td3::ReplayBuffer& replay)
+    : sc_module(name), config_(config), clock_(clock), replay_(replay) {
+  if (config.channels < 1 || config.bytes_per_cycle < 1 || config.latency < 0) {
+    throw std::invalid_argument("hbm: channels and bytes_per_cycle >= 1, latency >= 0");
+  }
+  const double capacity = config.capacity_gib * 1024.0 * 1024.0 * 1024.0;
+  if (static_cast<double>(storage_bytes()) > capacity) {
+    throw std::invalid_argument("hbm: a replay buffer of " + std::to_string(replay.capacity()) +
+                                " transitions (" + std::to_string(storage_bytes()) +
+                                " bytes) does not fit in capacity_gib");
+  }
+  socket.register_b_transport(this, &HbmReplayBuffer::b_transport);
+  socket.register_transport_dbg(this, &HbmReplayBuffer::transport_dbg);
+}
+
+int64_t HbmReplayBuffer::transition_bytes() const {
+  return static_cast<int64_t>(sizeof(float)) * (2 * replay_.obs_dim() + replay_.act_dim() + 2);
+}
+
+int64_t HbmReplayBuffer::storage_bytes() const {
+  return int64_t{replay_.capacity()} * transition_bytes();
+}
+
+uint64_t HbmReplayBuffer::write_cycles(int64_t bytes) const {
+  return static_cast<uint64_t>(config_.latency + ceil_div(bytes, config_.bytes_per_cycle));
+}
+
+uint64_t HbmReplayBuffer::sample_cycles(int64_t transitions, int64_t bytes_per_transition) const {
+  if (transitions <= 0) return 0;
+  return static_cast<uint64_t>(config_.latency +
+                               ceil_div(transitions, config_.channels) *
+                                   ceil_div(bytes_per_transition, config_.bytes_per_cycle));
+}
+
+void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+  OpExtension* op = nullptr;
+  trans.get_extension(op);
+  uint64_t cycles = 0;
+  if (op && op->kind == OpExtension::Kind::sample) {
+    const int64_t bytes = op->sample.transitions * op->sample.bytes_per_transition;
+    cycles = sample_cycles(op->sample.transitions, op->sample.bytes_per_transition);
+    stats_.count("bytes_read", static_cast<uint64_t>(bytes));
+    op->cycles = cycles;
+  } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
+             trans.get_data_length() == transition_bytes()) {
+    const int obs = replay_.obs_dim(), act = replay_.act_dim();
+    std::vector<float> t(static_cast<size_t>(transition_bytes() / 4));
+    std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
+    replay_.add(t.data(), t.data() + obs, t[obs + act], t.data() + obs + act + 1,
+                t[2 * obs + act + 1] != 0.0f);
+    cycles = write_cycles(trans.get_data_length());
+    stats_.count("bytes_written", trans.get_data_length());
+  } else {
+    trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
+    return;
+  }
+  stats_.busy(cycles);
+  delay += clock_.time(cycles);
+  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+}
+
+unsigned int HbmReplayBuffer::transport_dbg(tlm::tlm_generic_payload& trans) {
+  std::vector<float>* regions[] = {&replay_.s(), &replay_.a(), &replay_.r(), &replay_.s2(),
+                                   &replay_.terminated()};
+  uint64_t address = trans.get_address();
+  unsigned char* data = trans.get_data_ptr();
+  unsigned int left = trans.get_data_length(), done = 0;
+  for (std::vector<float>* r : regions) {
+    const uint64_t size = r->size() * sizeof(float);
+    if (address < size && left > 0) {
+      const unsigned int n = static_cast<unsigned int>(std::min<uint64_t>(left, size - address));
+      auto* base = reinterpret_cast<unsigned char*>(r->data()) + address;
+      if (trans.is_read()) {
+        std::memcpy(data + done, base, n);
+      } else {
+        std::memcpy(base, data + done, n);
+      }
+      done += n, left -= n, address = 0;
+    } else {
+      address -= std::min(address, size);
+    }
+  }
+  trans.set_response_status(done == trans.get_data_length() ? tlm::TLM_OK_RESPONSE
+                                                            : tlm::TLM_ADDRESS_ERROR_RESPONSE);
+  return done;
+}
+
+}  // namespace td3sim::modules

@@ -1,0 +1,60 @@
+#pragma once
+// hbm_replay_buffer: the replay buffer in the U50's HBM. The transitions live here: the storage
+// is the agent's ReplayBuffer (td3/replay_buffer.h), so the golden agent and this module see one
+// copy. Contract:
+//  - write at kTransitionAddress: one packed transition (s, a, r, s', terminated as fp32) is
+//    appended; latency + ceil(bytes / bytes_per_cycle) cycles on one channel;
+//  - an OpExtension of kind sample: B random transitions read, spread over the channels:
+//    latency + ceil(B / channels) · ceil(bytes_per_transition / bytes_per_cycle) cycles (the data
+//    are gathered by the agent's own code from this same storage);
+//  - transport_dbg: zero-time reads and writes of the raw storage, laid out as the regions
+//    s | a | r | s' | terminated, each capacity × width fp32 values (checkpoints, tests).
+// Not modelled: bank conflicts, refresh, the HBM controller's reordering.
+
+#include <tlm_utils/simple_target_socket.h>
+#include <cstdint>
+#include <systemc>
+
+#include "modules/clock.h"
+#include "modules/op_extension.h"
+#include "modules/unit.h"
+#include "td3/replay_buffer.h"
+
+namespace td3sim::modules {
+
+struct HbmConfig {
+  int channels = 32;         // pseudo-channels used (the U50's HBM2 has 32)
+  int bytes_per_cycle = 32;  // per channel at the accelerator clock (a 256-bit AXI port)
+  int latency = 64;          // cycles from request to first data
+  double capacity_gib = 8;   // the U50's 8 GiB
+};
+
+class HbmReplayBuffer : public sc_core::sc_module {
+ public:
+  static constexpr uint64_t kTransitionAddress = 0;
+
+  tlm_utils::simple_target_socket<HbmReplayBuffer> socket{"socket"};
+
+  // Throws std::invalid_argument when the replay buffer does not fit in capacity_gib.
+  HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config, const ClockDomain& clock,
+                  td3::ReplayBuffer& replay);
+
+  uint64_t write_cycles(int64_t bytes) const;
+  uint64_t sample_cycles(int64_t transitions, int64_t bytes_per_transition) const;
+  int64_t transition_bytes() const;
+  int64_t storage_bytes() const;  // the whole ring
+  int64_t occupancy_bytes() const { return replay_.size() * transition_bytes(); }
+  UnitStats& stats() { return stats_; }
+  const UnitStats& stats() const { return stats_; }
+
+ private:
+  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  unsigned int transport_dbg(tlm::tlm_generic_payload& trans);
+
+  HbmConfig config_;
+  ClockDomain clock_;
+  td3::ReplayBuffer& replay_;
+  UnitStats stats_;
+};
+
+}  // namespace td3sim::modules

@@ -1,0 +1,40 @@
+#pragma once
+// lfsr_noise: the random-number unit (td3/random_source.h: the 16-bit LFSR, x^16 + x^14 + x^13
+// + x^11 + 1). Contract: an OpExtension of kind noise asks for `uniforms` raw draws and `normals`
+// Gaussians; with `words_per_cycle` LFSR words per cycle it takes
+// ceil((uniforms · words_per_uniform + normals · words_per_normal) / words_per_cycle) cycles.
+// The numbers themselves come from the agent's RandomSource, so the two models draw the same.
+
+#include <tlm_utils/simple_target_socket.h>
+#include <systemc>
+
+#include "modules/clock.h"
+#include "modules/op_extension.h"
+#include "modules/unit.h"
+
+namespace td3sim::modules {
+
+struct NoiseConfig {
+  int words_per_cycle = 16;   // parallel LFSR words per cycle
+  int words_per_uniform = 2;  // below(n) takes two 16-bit words (a uniform action, one)
+  int words_per_normal = 12;  // the Irwin-Hall Gaussian sums 12 words
+};
+
+class LfsrNoise : public sc_core::sc_module {
+ public:
+  tlm_utils::simple_target_socket<LfsrNoise> socket{"socket"};
+
+  LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config, const ClockDomain& clock);
+  uint64_t cycles(const td3::NoiseOp& op) const;
+  UnitStats& stats() { return stats_; }
+  const UnitStats& stats() const { return stats_; }
+
+ private:
+  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+
+  NoiseConfig config_;
+  ClockDomain clock_;
+  UnitStats stats_;
+};
+
+}  // namespace td3sim::modules

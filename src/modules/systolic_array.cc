@@ -1,0 +1,71 @@
+#include "modules/systolic_array.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "numerics/gemm.h"
+
+namespace td3sim::modules {
+
+using tlm::tlm_generic_payload;
+
+SystolicArray::SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config,
+                             const ClockDomain& clock)
+    : sc_module(name), config_(config), clock_(clock) {
+  if (config.shape.rows < 1 || config.shape.cols < 1 || config.count < 1) {
+    throw std::invalid_argument("systolic_array: rows, cols and count must be at least 1");
+  }
+  socket.register_b_transport(this, &SystolicArray::b_transport);
+}
+
+int64_t SystolicArray::pe_count() const {
+  return int64_t{config_.count} * config_.shape.rows * config_.shape.cols;
+}
+
+void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {
+  OpExtension* op = op_of(trans);
+  if (!op) return;
+  const td3::GemmOp& g = op->gemm;
+  uint64_t cycles = 0;
+  if (op->compute) {
+    (*op->compute)();
+    cycles = gemm_cycles(config_, g.m, g.k, g.n);
+  } else {
+    cycles = run_explicit(*op);
+  }
+  const bool fp32 = !g.format || g.format->left.kind == numerics::Kind::fp32;
+  stats_.busy(cycles);
+  stats_.count(fp32 ? "macs_fp32" : "macs_bfp", static_cast<uint64_t>(g.m * g.k * g.n));
+  stats_.count("gemms", 1);
+  op->cycles = cycles;
+  delay += clock_.time(cycles);
+  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+}
+
+uint64_t SystolicArray::run_explicit(const OpExtension& op) {
+  if (!op.a || !op.b || !op.out) {
+    throw std::invalid_argument("systolic_array: a GEMM needs its code or its two operands");
+  }
+  if (!config_.pe_level) {
+    numerics::bfp_gemm(*op.a, *op.b, op.gemm.format ? op.gemm.format->accumulator_bits : 0,
+                       *op.out);
+    return gemm_cycles(config_, op.gemm.m, op.gemm.k, op.gemm.n);
+  }
+  const bool whole = op.a->exponents.size() == 1 && op.b->exponents.size() == 1;
+  if (!whole || !op.a->non_finite.empty() || !op.b->non_finite.empty() || config_.count != 1) {
+    throw std::invalid_argument(
+        "systolic_array pe_level: one array, whole-matrix blocks and finite operands only");
+  }
+  const PeLevelResult r = pe_level_gemm(config_.shape, op.a->mantissas, op.b->mantissas);
+  // The output stage: one scaling by both shared exponents, one rounding to fp32.
+  const int shift = op.a->exponents(0, 0) - (op.a->format.mantissa_bits - 1) +
+                    op.b->exponents(0, 0) - (op.b->format.mantissa_bits - 1);
+  op.out->resize(r.sums.rows(), r.sums.cols());
+  for (Eigen::Index i = 0; i < r.sums.size(); ++i) {
+    op.out->data()[i] =
+        static_cast<float>(std::ldexp(static_cast<double>(r.sums.data()[i]), shift));
+  }
+  return r.cycles;
+}
+
+}  // namespace td3sim::modules

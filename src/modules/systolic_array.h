@@ -1,0 +1,41 @@
+#pragma once
+// systolic_array: P weight-stationary arrays of R×C PEs (configured by ArrayConfig).
+// Contract: one GEMM per transaction (OpExtension kind gemm), all arrays on it at once. Timing is
+// the closed form of systolic_array_core.h for the configured shape, double buffering and split,
+// added to the transaction's delay; the target never waits. Function: the op's own code (the
+// numerics kernel on the operands the controller placed), or, for explicit BFP operands, the
+// exact BFP GEMM or, in pe_level mode, the clocked PE model (whole-matrix blocks only), whose
+// own cycle count is then annotated. Not modelled: stalls (the controller overlaps memory
+// traffic with the array and takes the slower), activation functions (in the output path).
+
+#include <tlm_utils/simple_target_socket.h>
+#include <systemc>
+
+#include "modules/clock.h"
+#include "modules/op_extension.h"
+#include "modules/systolic_array_core.h"
+#include "modules/unit.h"
+
+namespace td3sim::modules {
+
+class SystolicArray : public sc_core::sc_module {
+ public:
+  tlm_utils::simple_target_socket<SystolicArray> socket{"socket"};
+
+  SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config, const ClockDomain& clock);
+
+  const ArrayConfig& config() const { return config_; }
+  int64_t pe_count() const;  // P·R·C
+  UnitStats& stats() { return stats_; }
+  const UnitStats& stats() const { return stats_; }
+
+ private:
+  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  uint64_t run_explicit(const OpExtension& op);
+
+  ArrayConfig config_;
+  ClockDomain clock_;
+  UnitStats stats_;
+};
+
+}  // namespace td3sim::modules

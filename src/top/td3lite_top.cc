@@ -1,0 +1,313 @@
+#include "top/td3lite_top.h"
+
+#include <stdexcept>
+
+namespace td3sim {
+
+using json = nlohmann::json;
+using modules::Unit;
+using sc_core::sc_time;
+
+uint64_t IterationTime::accelerator_cycles() const {
+  uint64_t n = 0;
+  for (uint64_t c : stage_cycles) n += c;
+  return n;
+}
+
+double IterationTime::seconds(double clock_mhz) const {
+  return static_cast<double>(accelerator_cycles()) / (clock_mhz * 1e6) +
+         static_cast<double>(host_ps + pcie_ps) * 1e-12;
+}
+
+std::vector<std::pair<std::string, double>> IterationTime::phase_cycles(double clock_mhz) const {
+  auto cycles = [clock_mhz](uint64_t ps) { return static_cast<double>(ps) * clock_mhz / 1e6; };
+  std::vector<std::pair<std::string, double>> out = {{"host", cycles(host_ps)},
+                                                     {"pcie", cycles(pcie_ps)}};
+  for (int p = 0; p < td3::kPhaseCount; ++p) out.emplace_back(td3::phase_name(td3::Phase(p)), 0.0);
+  for (int s = 0; s < td3::kStageCount; ++s) {
+    out[2 + static_cast<int>(td3::phase_of(td3::Stage(s)))].second +=
+        static_cast<double>(stage_cycles[s]);
+  }
+  return out;
+}
+
+IterationTime& IterationTime::operator+=(const IterationTime& o) {
+  for (int s = 0; s < td3::kStageCount; ++s) stage_cycles[s] += o.stage_cycles[s];
+  host_ps += o.host_ps;
+  pcie_ps += o.pcie_ps;
+  return *this;
+}
+
+namespace {
+
+modules::Tracer* make_tracer(const Config& c, const std::string& path,
+                             std::unique_ptr<modules::Tracer>& owner) {
+  if (!c.trace.enabled) return nullptr;
+  owner = std::make_unique<modules::Tracer>("tracer", path, modules::trace_units(),
+                                            modules::trace_values());
+  return owner.get();
+}
+
+int64_t params(const std::vector<td3::Dense<float>*>& layers) {
+  int64_t n = 0;
+  for (const td3::Dense<float>* d : layers) n += d->w.size() + d->b.size();
+  return n;
+}
+
+std::vector<td3::Dense<float>*> pointers(td3::Stack<float>& s) {
+  std::vector<td3::Dense<float>*> v;
+  for (td3::Dense<float>& d : s.layers()) v.push_back(&d);
+  return v;
+}
+
+}  // namespace
+
+Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Agent& agent,
+                       const std::string& trace_path)
+    : sc_module(name),
+      config_(config),
+      agent_(agent),
+      clock_(config.hw.clock_mhz),
+      array_("systolic_array", config.hw.array, clock_),
+      converter_("fp_bfp_converter", config.hw.converter, clock_),
+      loss_unit_("loss_unit", config.hw.loss_unit, clock_),
+      wuu_("wuu", config.hw.wuu, clock_),
+      noise_("lfsr_noise", config.hw.noise, clock_),
+      hbm_("hbm_replay_buffer", config.hw.hbm, clock_, agent.replay()),
+      weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_),
+      intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_),
+      gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_),
+      controller_("controller", agent, clock_,
+                  {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
+                  make_tracer(config, trace_path, tracer_)),
+      pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
+            modules::kTracePcieBytes) {
+  modules::check_picosecond_resolution();
+  controller_.array.bind(array_.socket);
+  controller_.converter.bind(converter_.socket);
+  controller_.loss_unit.bind(loss_unit_.socket);
+  controller_.wuu.bind(wuu_.socket);
+  controller_.noise_unit.bind(noise_.socket);
+  controller_.hbm.bind(hbm_.socket);
+  controller_.weight_buffer.bind(weight_buffer_.socket);
+  controller_.intermediate_buffer.bind(intermediate_buffer_.socket);
+  controller_.gradient_buffer.bind(gradient_buffer_.socket);
+  pcie_.socket.bind(controller_.host);
+
+  // The weight buffer holds every network and the optimizer's state of the trained ones.
+  const int states = config.td3.optimizer.kind == td3::OptimizerKind::adam ? 2 : 1;
+  const int64_t word = sizeof(float);
+  weight_buffer_.reserve("actor", params(pointers(agent.actor())) * word * (1 + states));
+  weight_buffer_.reserve("actor_target", params(pointers(agent.actor_target())) * word);
+  weight_buffer_.reserve("critic", params(agent.critic().layers()) * word * (1 + states));
+  weight_buffer_.reserve("critic_target", params(agent.critic_target().layers()) * word);
+
+  tlm_utils::tlm_quantumkeeper::set_global_quantum(clock_.time(config.hw.quantum_cycles));
+  qk_.reset();
+  SC_HAS_PROCESS(Td3liteTop);
+  SC_THREAD(host_thread);
+}
+
+void Td3liteTop::run(const std::function<void()>& body) {
+  body_ = body;
+  sc_core::sc_start();
+  if (error_) std::rethrow_exception(error_);
+}
+
+void Td3liteTop::host_thread() {
+  try {
+    body_();
+  } catch (...) {
+    error_ = std::current_exception();
+  }
+  qk_.sync();
+  wait(clock_.period());  // lets the tracer write what is due now
+  sc_core::sc_stop();
+}
+
+void Td3liteTop::sync() {
+  if (qk_.need_sync()) qk_.sync();
+}
+
+void Td3liteTop::begin_iteration(int64_t step) {
+  if (tracer_) {
+    const modules::TraceConfig& t = config_.trace;
+    tracer_->set_active(step >= t.first_iteration && step < t.first_iteration + t.iterations);
+  }
+  stages_at_start_ = controller_.stage_cycles();
+  pcie_at_start_ = pcie_.link_ps();
+  host_at_start_ = host_ps_;
+  trained_ = false;
+}
+
+std::vector<float> Td3liteTop::decide(const std::vector<float>& obs, bool random) {
+  sc_time local = qk_.get_local_time();
+  pcie_.write(modules::Controller::kState, obs.data(), obs.size() * sizeof(float), local);
+  std::vector<float> a(agent_.replay().act_dim());
+  pcie_.read(random ? modules::Controller::kRandom : modules::Controller::kAction, a.data(),
+             a.size() * sizeof(float), local);
+  qk_.set(local);
+  sync();
+  return a;
+}
+
+void Td3liteTop::host_step(double measured_seconds) {
+  const double seconds =
+      config_.hw.host.step_time == "measured" ? measured_seconds : config_.hw.host.step_us * 1e-6;
+  const uint64_t ps = static_cast<uint64_t>(std::llround(seconds * 1e12));
+  const sc_time start = sc_core::sc_time_stamp() + qk_.get_local_time();
+  host_ps_ += ps;
+  qk_.inc(sc_time::from_value(ps));
+  if (tracer_) {
+    tracer_->busy(modules::kTraceHostUnit, start, start + sc_time::from_value(ps));
+    tracer_->value(modules::kTracePhase, start, td3::kPhaseCount + 1);
+    tracer_->value(modules::kTracePhase, start + sc_time::from_value(ps), 0);
+  }
+  sync();
+}
+
+void Td3liteTop::store(const std::vector<float>& s, const std::vector<float>& a, float r,
+                       const std::vector<float>& s2, bool terminated) {
+  std::vector<float> t;
+  t.reserve(2 * s.size() + a.size() + 2);
+  t.insert(t.end(), s.begin(), s.end());
+  t.insert(t.end(), a.begin(), a.end());
+  t.push_back(r);
+  t.insert(t.end(), s2.begin(), s2.end());
+  t.push_back(terminated ? 1.0f : 0.0f);
+  sc_time local = qk_.get_local_time();
+  pcie_.write(modules::Controller::kTransition, t.data(), t.size() * sizeof(float), local);
+  qk_.set(local);
+  sync();
+}
+
+void Td3liteTop::train() {
+  const uint32_t go = 1;
+  sc_time local = qk_.get_local_time();
+  pcie_.write(modules::Controller::kTrain, &go, sizeof go, local);
+  qk_.set(local);
+  trained_ = true;
+  sync();
+}
+
+IterationTime Td3liteTop::end_iteration() {
+  IterationTime t;
+  for (int s = 0; s < td3::kStageCount; ++s) {
+    t.stage_cycles[s] = controller_.stage_cycles()[s] - stages_at_start_[s];
+  }
+  t.pcie_ps = pcie_.link_ps() - pcie_at_start_;
+  t.host_ps = host_ps_ - host_at_start_;
+  last_ = t;
+  if (trained_) {
+    training_total_ += t;
+    ++training_iterations_;
+  }
+  return t;
+}
+
+double Td3liteTop::fips() const {
+  const double s = training_total_.seconds(config_.hw.clock_mhz);
+  return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
+}
+
+std::vector<std::pair<std::string, modules::UnitStats*>> Td3liteTop::units() {
+  return {{"systolic_array", &array_.stats()},
+          {"fp_bfp_converter", &converter_.stats()},
+          {"loss_unit", &loss_unit_.stats()},
+          {"wuu", &wuu_.stats()},
+          {"lfsr_noise", &noise_.stats()},
+          {"hbm_replay_buffer", &hbm_.stats()},
+          {"weight_buffer", &weight_buffer_.stats()},
+          {"intermediate_buffer", &intermediate_buffer_.stats()},
+          {"gradient_buffer", &gradient_buffer_.stats()},
+          {"pcie_bridge", &pcie_.stats()}};
+}
+
+json Td3liteTop::report() const {
+  const double mhz = config_.hw.clock_mhz;
+  const double n = static_cast<double>(std::max<int64_t>(training_iterations_, 1));
+  json r;
+  r["clock_mhz"] = mhz;
+  r["training_iterations"] = training_iterations_;
+  r["fips"] = fips();
+  r["seconds_per_iteration"] = training_total_.seconds(mhz) / n;
+  json phases, stages;
+  double total = 0;
+  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
+    phases[name] = cycles / n;
+    total += cycles / n;
+  }
+  for (int s = 0; s < td3::kStageCount; ++s) {
+    stages[td3::stage_name(td3::Stage(s))] =
+        static_cast<double>(training_total_.stage_cycles[s]) / n;
+  }
+  r["cycles_per_iteration"] = {{"total", total}, {"by_phase", phases}, {"by_stage", stages}};
+  json seconds;
+  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
+    seconds[name] = cycles / n / (mhz * 1e6);
+  }
+  r["seconds_per_iteration_by_phase"] = seconds;
+
+  // Units: cumulative over the whole run (random start steps included); busy cycles of the
+  // PCIe bridge are picoseconds.
+  json units;
+  auto* self = const_cast<Td3liteTop*>(this);
+  for (const auto& [name, stats] : self->units()) {
+    json u;
+    u["busy"] = stats->busy_cycles();
+    u["busy_unit"] = name == "pcie_bridge" ? "ps" : "cycles";
+    for (const auto& [action, count] : stats->actions()) u["actions"][action] = count;
+    units[name] = u;
+  }
+  r["units"] = units;
+  const uint64_t macs = array_.stats().action("macs_fp32") + array_.stats().action("macs_bfp");
+  const double pe = static_cast<double>(array_.pe_count());
+  const uint64_t array_busy = array_.stats().busy_cycles();
+  r["array"] = {
+      {"pe_count", array_.pe_count()},
+      {"macs", macs},
+      {"utilisation_while_busy", array_busy ? static_cast<double>(macs) / (pe * array_busy) : 0.0},
+  };
+  json buffers;
+  for (const modules::BramBuffer* b : {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_}) {
+    buffers[b->basename()] = {{"capacity_bytes", b->capacity_bytes()},
+                              {"reserved_bytes", b->reserved_bytes()},
+                              {"peak_bytes", b->peak_bytes()},
+                              {"bram36", b->bram36()}};
+  }
+  r["buffers"] = buffers;
+  r["hbm"] = {{"storage_bytes", hbm_.storage_bytes()}, {"occupancy_bytes", hbm_.occupancy_bytes()}};
+  return r;
+}
+
+json Td3liteTop::save() const {
+  json j;
+  j["stage_cycles"] = controller_.stage_cycles();
+  j["training_stage_cycles"] = training_total_.stage_cycles;
+  j["training_host_ps"] = training_total_.host_ps;
+  j["training_pcie_ps"] = training_total_.pcie_ps;
+  j["training_iterations"] = training_iterations_;
+  j["host_ps"] = host_ps_;
+  j["pcie_ps"] = pcie_.link_ps();
+  auto* self = const_cast<Td3liteTop*>(this);
+  for (const auto& [name, stats] : self->units()) {
+    j["units"][name] = {{"busy", stats->busy_cycles()}, {"actions", stats->actions()}};
+  }
+  return j;
+}
+
+void Td3liteTop::restore(const json& j) {
+  controller_.restore_stage_cycles(j["stage_cycles"]);
+  training_total_.stage_cycles = j["training_stage_cycles"];
+  training_total_.host_ps = j["training_host_ps"];
+  training_total_.pcie_ps = j["training_pcie_ps"];
+  training_iterations_ = j["training_iterations"];
+  host_ps_ = j["host_ps"];
+  pcie_.restore_link_ps(j["pcie_ps"]);
+  for (const auto& [name, stats] : units()) {
+    const json& u = j["units"][name];
+    stats->restore(u["busy"], u["actions"].get<std::map<std::string, uint64_t>>());
+  }
+}
+
+}  // namespace td3sim
