@@ -40,11 +40,22 @@ TEST_P(PeLevel, MatchesTheClosedFormAndTheExactProduct) {
   numerics::Rng rng(static_cast<uint64_t>(s.m * 131 + s.k * 7 + s.n));
   const numerics::IntMatrix a = random_ints(s.m, s.k, 2047, rng);
   const numerics::IntMatrix b = random_ints(s.k, s.n, 2047, rng);
-  const PeLevelResult r = pe_level_gemm({s.r, s.c}, a, b);
-  EXPECT_EQ(r.cycles, ws_gemm_cycles({s.r, s.c}, s.m, s.k, s.n));
-  EXPECT_EQ(r.macs, static_cast<uint64_t>(s.m * s.k * s.n));
   const IntSums exact = a.cast<int64_t>() * b.cast<int64_t>();
-  EXPECT_EQ(r.sums, exact);
+  for (bool double_buffer : {false, true}) {
+    const ArrayShape shape{s.r, s.c, double_buffer};
+    const PeLevelResult r = pe_level_gemm(shape, a, b);
+    EXPECT_EQ(r.cycles, ws_gemm_cycles(shape, s.m, s.k, s.n)) << double_buffer;
+    EXPECT_EQ(r.macs, static_cast<uint64_t>(s.m * s.k * s.n));
+    EXPECT_EQ(r.sums, exact) << double_buffer;
+  }
+}
+
+TEST(SystolicArray, DoubleBufferingHidesAllButTheFirstWeightLoad) {
+  const ArrayShape shape{16, 16, true};
+  // 256 folds of 302 streaming cycles, plus 16 cycles for the first tile's weights.
+  EXPECT_EQ(ws_gemm_cycles(shape, 256, 256, 256), 16u + 256u * (256 + 16 + 16 - 2));
+  EXPECT_EQ(ws_gemm_cycles(shape, 256, 256, 256) + 255u * 16u,
+            ws_gemm_cycles({16, 16}, 256, 256, 256));
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, PeLevel,

@@ -1,0 +1,193 @@
+// Testbenches of the memory, conversion, fp32, noise and PCIe units: function against the golden
+// code (the replay buffer's own storage), cycle budgets against their closed forms.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "env_bridge/pcie_bridge.h"
+#include "modules/bram_buffer.h"
+#include "modules/fp_bfp_converter.h"
+#include "modules/fp_unit.h"
+#include "modules/hbm_replay_buffer.h"
+#include "modules/lfsr_noise.h"
+#include "support/testbench.h"
+#include "td3/optimizer.h"
+
+namespace td3sim::modules {
+namespace {
+
+using sc_core::sc_time;
+using testing_support::Testbench;
+
+const ClockDomain kClock(160.0);
+
+sc_time cycles(uint64_t n) {
+  return sc_time::from_value(n * 6250);  // 160 MHz
+}
+
+void memory_access(tlm::tlm_generic_payload& p, tlm::tlm_command command, unsigned int bytes,
+                   unsigned char* data = nullptr, uint64_t address = 0) {
+  p.set_command(command);
+  p.set_address(address);
+  p.set_data_ptr(data);
+  p.set_data_length(bytes);
+  p.set_streaming_width(bytes);
+  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+}
+
+TEST(BramBuffer, MovesWordsThroughItsPortsAndRefusesWhatDoesNotFit) {
+  Testbench tb("tb", 1);
+  BramBuffer bram("weight_buffer", BramConfig{64, 32, 4, 2}, kClock);
+  tb.sockets[0].bind(bram.socket);
+  sc_time read, write;
+  tb.run([&] {
+    tlm::tlm_generic_payload r, w;
+    memory_access(r, tlm::TLM_READ_COMMAND, 1000);
+    read = tb.transport(0, r);  // 250 words over 4 ports: 63 cycles after 2 of latency
+    EXPECT_EQ(r.get_response_status(), tlm::TLM_OK_RESPONSE);
+    memory_access(w, tlm::TLM_WRITE_COMMAND, 16);
+    write = tb.transport(0, w);
+  });
+  EXPECT_EQ(read, cycles(2 + 63));
+  EXPECT_EQ(write, cycles(2 + 1));
+  EXPECT_EQ(bram.stats().action("bytes_read"), 1000u);
+  EXPECT_EQ(bram.stats().action("bytes_written"), 16u);
+  EXPECT_EQ(bram.stats().busy_cycles(), 65u + 3u);
+  // 64 KiB of 32-bit words in 2 banks of 8192 words: 2 · 1 · 8 BRAM36.
+  EXPECT_EQ(bram.bram36(), 16);
+  bram.reserve("actor", 60 * 1024);
+  try {
+    bram.reserve("critic", 8 * 1024);
+    FAIL() << "must not fit";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("region 'critic' of 8192 bytes does not fit"),
+              std::string::npos)
+        << e.what();
+  }
+  bram.fill(1000);
+  EXPECT_EQ(bram.occupancy_bytes(), 60 * 1024 + 1000);
+  bram.drain();
+  EXPECT_EQ(bram.peak_bytes(), 60 * 1024 + 1000);
+}
+
+TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
+  td3::ReplayBuffer replay(100, 3, 2);
+  Testbench tb("tb", 1);
+  HbmConfig config;  // 32 channels of 32 bytes per cycle, 64 cycles of latency
+  HbmReplayBuffer hbm("hbm", config, kClock, replay);
+  td3::ReplayBuffer huge(1000, 1000, 1000);  // 8 MB
+  HbmConfig tiny = config;
+  tiny.capacity_gib = 0.001;
+  EXPECT_THROW(HbmReplayBuffer("small", tiny, kClock, huge), std::invalid_argument);
+  tb.sockets[0].bind(hbm.socket);
+  std::vector<float> t = {1, 2, 3, 4, 5, 6, 7, 8, 9, 1};  // s, a, r, s', terminated
+  std::vector<float> s2_back(3);
+  sc_time write, sample;
+  tb.run([&] {
+    tlm::tlm_generic_payload w, d;
+    memory_access(w, tlm::TLM_WRITE_COMMAND, 40, reinterpret_cast<unsigned char*>(t.data()));
+    write = tb.transport(0, w);
+    EXPECT_EQ(w.get_response_status(), tlm::TLM_OK_RESPONSE);
+    // Debug access: s' of transition 0 lives in the fourth region, after s, a and r.
+    const uint64_t s2_address = (100 * 3 + 100 * 2 + 100 * 1) * sizeof(float);
+    memory_access(d, tlm::TLM_READ_COMMAND, 12, reinterpret_cast<unsigned char*>(s2_back.data()),
+                  s2_address);
+    EXPECT_EQ(tb.sockets[0]->transport_dbg(d), 12u);
+    OpPayload op;
+    op.ext().kind = OpExtension::Kind::sample;
+    op.ext().sample = {256, 40};
+    sample = tb.transport(0, op.payload());
+  });
+  EXPECT_EQ(replay.size(), 1);
+  EXPECT_EQ(replay.r()[0], 6.0f);
+  EXPECT_EQ(replay.terminated()[0], 1.0f);
+  EXPECT_EQ(s2_back, (std::vector<float>{7, 8, 9}));
+  EXPECT_EQ(write, cycles(64 + 2));               // 40 bytes on one channel
+  EXPECT_EQ(sample, cycles(64 + (256 / 32) * 2));  // 8 transitions per channel, 2 beats each
+  EXPECT_EQ(hbm.stats().action("bytes_read"), 256u * 40u);
+}
+
+TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
+  Testbench tb("tb", 4);
+  FpBfpConverter converter("converter", ConverterConfig{16, 4}, kClock);
+  FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 1, 12}, kClock);  // the paper's WUU
+  FpUnit wide("wide", FpUnitConfig{2, 1, 1, 8, 12}, kClock);
+  LfsrNoise noise("noise", NoiseConfig{16, 2, 12}, kClock);
+  tb.sockets[0].bind(converter.socket);
+  tb.sockets[1].bind(wuu.socket);
+  tb.sockets[2].bind(wide.socket);
+  tb.sockets[3].bind(noise.socket);
+  const td3::FpOp rmsprop = td3::optimizer_op(td3::OptimizerConfig{}, td3::Net::critic, 1000);
+  int updates = 0;
+  auto code = [&] { ++updates; };
+  const td3::Compute compute(code);
+  std::vector<sc_time> d;
+  tb.run([&] {
+    OpPayload op;
+    op.ext().kind = OpExtension::Kind::convert;
+    op.ext().elements = 1000;
+    d.push_back(tb.transport(0, op.payload()));
+    op.ext().kind = OpExtension::Kind::fp;
+    op.ext().fp = rmsprop;
+    op.ext().compute = &compute;
+    d.push_back(tb.transport(1, op.payload()));
+    d.push_back(tb.transport(2, op.payload()));
+    op.ext().kind = OpExtension::Kind::noise;
+    op.ext().noise = {256, 768};
+    d.push_back(tb.transport(3, op.payload()));
+  });
+  EXPECT_EQ(d[0], cycles(4 + 63));  // 1000 values, 16 per cycle
+  // RMSprop: 4 multiplies on 2 multipliers, 3 adds on 1 adder, 2 specials on 1 unit: 3 cycles.
+  EXPECT_EQ(d[1], cycles(12 + 1000 * 3));
+  EXPECT_EQ(d[2], cycles(12 + 125 * 3));  // 8 lanes
+  EXPECT_EQ(updates, 2);
+  EXPECT_EQ(wuu.stats().action("fp32_multiplies"), 4000u);
+  EXPECT_EQ(d[3], cycles((256 * 2 + 768 * 12) / 16));
+}
+
+TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
+  env::PcieConfig config{3, 16, 1.0, 1000};
+  EXPECT_NEAR(env::pcie_bandwidth(config), 8e9 * 128 / 130 / 8 * 16, 1.0);  // 15.75 GB/s
+  env::PcieBridge bridge("pcie", config);
+  EXPECT_EQ(bridge.transfer_ps(0), 1000000u);
+  const double bandwidth = 8e9 * 128 / 130 / 8 * 16;
+  EXPECT_NEAR(static_cast<double>(bridge.transfer_ps(1000000)), 1e6 + 1e6 / bandwidth * 1e12, 1.0);
+  config.generation = 1;
+  config.lanes = 1;
+  EXPECT_NEAR(env::pcie_bandwidth(config), 2.5e9 * 0.8 / 8, 1e-3);  // 8b/10b
+
+  // A target that takes 10 cycles: a write pays the link first, a read after.
+  struct Target : sc_core::sc_module {
+    tlm_utils::simple_target_socket<Target> socket{"socket"};
+    std::vector<unsigned char> seen;
+    explicit Target(sc_core::sc_module_name n) : sc_module(n) {
+      socket.register_b_transport(this, &Target::b_transport);
+    }
+    void b_transport(tlm::tlm_generic_payload& p, sc_time& delay) {
+      seen.assign(p.get_data_ptr(), p.get_data_ptr() + p.get_data_length());
+      delay += cycles(10);
+      p.set_response_status(tlm::TLM_OK_RESPONSE);
+    }
+  } target("target");
+  bridge.socket.bind(target.socket);
+  struct Host : sc_core::sc_module {
+    SC_HAS_PROCESS(Host);
+    env::PcieBridge& bridge;
+    sc_time delay;
+    Host(sc_core::sc_module_name n, env::PcieBridge& b) : sc_module(n), bridge(b) {
+      SC_THREAD(run);
+    }
+    void run() {
+      const float state[4] = {1, 2, 3, 4};
+      bridge.write(0x10, state, sizeof state, delay);
+    }
+  } host("host", bridge);
+  sc_core::sc_start();
+  EXPECT_EQ(target.seen.size(), 16u);
+  EXPECT_EQ(host.delay, sc_time::from_value(bridge.transfer_ps(16)) + cycles(10));
+  EXPECT_EQ(bridge.link_ps(), bridge.transfer_ps(16));
+  EXPECT_EQ(bridge.stats().action("transfers"), 1u);
+}
+
+}  // namespace
+}  // namespace td3sim::modules
