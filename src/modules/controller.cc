@@ -259,7 +259,9 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
 
   if (address == kState && trans.is_write() && length == obs_bytes) {
     std::memcpy(state_.data(), data, obs_bytes);
+    stage(Stage::decision);
     advance(memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, obs_bytes));
+    close_stage();
   } else if ((address == kAction || address == kRandom) && trans.is_read() && length == act_bytes) {
     agent_.set_executor(this);
     const std::vector<float> a =
@@ -269,6 +271,7 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
     close_stage();
     buffers_[1]->drain();
   } else if (address == kTransition && trans.is_write()) {
+    stage(Stage::store);
     if (tracer_) tracer_->value(kTraceHbmBytes, now(), length);
     tlm::tlm_generic_payload& p = memory_payload_;
     p.set_command(tlm::TLM_WRITE_COMMAND);
@@ -285,6 +288,7 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
       tracer_->value(kTraceHbmBytes, now() + d, 0);
     }
     advance(cycles);
+    close_stage();
   } else if (address == kTrain && trans.is_write()) {
     agent_.set_executor(this);
     agent_.train();

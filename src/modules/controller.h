@@ -53,7 +53,7 @@ const char* unit_name(Unit u);
 // 5 weight update, 6 random numbers, 7 replay sample.
 enum TraceValue {
   kTracePhase,  // td3::Phase + 1 while a stage runs, else 0; 8 host, 9 pcie
-  kTraceStage,  // td3::Stage + 1
+  kTraceStage,  // td3::Stage + 1 while a stage runs, else 0
   kTraceOp,
   kTraceHbmBytes,   // bytes in flight on HBM
   kTracePcieBytes,  // bytes in flight on PCIe

@@ -6,6 +6,7 @@ Phase phase_of(Stage s) {
   switch (s) {
     case Stage::decision:
       return Phase::decision;
+    case Stage::store:
     case Stage::sample:
       return Phase::sample;
     case Stage::target_actor_fw:
@@ -30,9 +31,9 @@ Phase phase_of(Stage s) {
 
 const char* stage_name(Stage s) {
   static const char* const names[kStageCount] = {
-      "decision",    "sample",    "target_actor_fw", "target_critic_fw", "critic_fw",
-      "critic_loss", "critic_bp", "critic_wu",       "actor_fw",         "actor_loss",
-      "actor_bp",    "actor_wu",  "target_sync"};
+      "decision",   "store",       "sample",    "target_actor_fw", "target_critic_fw",
+      "critic_fw",  "critic_loss", "critic_bp", "critic_wu",       "actor_fw",
+      "actor_loss", "actor_bp",    "actor_wu",  "target_sync"};
   return names[static_cast<int>(s)];
 }
 

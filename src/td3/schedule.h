@@ -32,7 +32,8 @@ class Compute {
 
 // The steps of one full iteration, in the order the agent takes them.
 enum class Stage {
-  decision,          // main actor FW on s_t (batch 1) and the exploration noise
+  decision,          // s_t in, main actor FW on it (batch 1), exploration noise
+  store,             // the transition into the replay buffer
   sample,            // batch indices, smoothing noise and TS subsets (LFSR), batch from HBM
   target_actor_fw,   // π'(s')
   target_critic_fw,  // Q1', Q2' on (s', a')
@@ -46,9 +47,10 @@ enum class Stage {
   actor_wu,          // optimizer step of the actor (WUU)
   target_sync,       // θ' ← τ θ + (1 − τ) θ' (WUU)
 };
-inline constexpr int kStageCount = 13;
+inline constexpr int kStageCount = 14;
 
-// The coarser phases that reports group cycles by (with the host side's host and pcie).
+// The coarser phases that reports group cycles by (with the host side's host and pcie); the
+// sample phase holds all replay-buffer traffic (store and sample).
 enum class Phase { decision, sample, forward, backward, loss, weight_update, target_sync };
 inline constexpr int kPhaseCount = 7;
 

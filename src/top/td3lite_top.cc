@@ -121,6 +121,7 @@ void Td3liteTop::host_thread() {
     error_ = std::current_exception();
   }
   qk_.sync();
+  body_end_ = sc_core::sc_time_stamp();
   wait(clock_.period());  // lets the tracer write what is due now
   sc_core::sc_stop();
 }
@@ -198,6 +199,8 @@ IterationTime Td3liteTop::end_iteration() {
   t.pcie_ps = pcie_.link_ps() - pcie_at_start_;
   t.host_ps = host_ps_ - host_at_start_;
   last_ = t;
+  all_total_ += t;
+  ++all_iterations_;
   if (trained_) {
     training_total_ += t;
     ++training_iterations_;
@@ -231,6 +234,10 @@ json Td3liteTop::report() const {
   r["training_iterations"] = training_iterations_;
   r["fips"] = fips();
   r["seconds_per_iteration"] = training_total_.seconds(mhz) / n;
+  // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
+  // when every cycle the model spends is accounted to a phase.
+  r["all_iterations"] = {{"count", all_iterations_}, {"seconds", all_total_.seconds(mhz)}};
+  r["kernel_seconds"] = body_end_.to_seconds();
   json phases, stages;
   double total = 0;
   for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
@@ -287,6 +294,10 @@ json Td3liteTop::save() const {
   j["training_host_ps"] = training_total_.host_ps;
   j["training_pcie_ps"] = training_total_.pcie_ps;
   j["training_iterations"] = training_iterations_;
+  j["all_stage_cycles"] = all_total_.stage_cycles;
+  j["all_host_ps"] = all_total_.host_ps;
+  j["all_pcie_ps"] = all_total_.pcie_ps;
+  j["all_iterations"] = all_iterations_;
   j["host_ps"] = host_ps_;
   j["pcie_ps"] = pcie_.link_ps();
   auto* self = const_cast<Td3liteTop*>(this);
@@ -302,6 +313,10 @@ void Td3liteTop::restore(const json& j) {
   training_total_.host_ps = j["training_host_ps"];
   training_total_.pcie_ps = j["training_pcie_ps"];
   training_iterations_ = j["training_iterations"];
+  all_total_.stage_cycles = j["all_stage_cycles"];
+  all_total_.host_ps = j["all_host_ps"];
+  all_total_.pcie_ps = j["all_pcie_ps"];
+  all_iterations_ = j["all_iterations"];
   host_ps_ = j["host_ps"];
   pcie_.restore_link_ps(j["pcie_ps"]);
   for (const auto& [name, stats] : units()) {

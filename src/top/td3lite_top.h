@@ -102,14 +102,15 @@ class Td3liteTop : public sc_core::sc_module {
   tlm_utils::tlm_quantumkeeper qk_;
   std::function<void()> body_;
   std::exception_ptr error_;
+  sc_core::sc_time body_end_;  // the kernel's time when the host's loop ended
   void host_thread();
 
   // The iteration in progress: the counters at its start.
   std::array<uint64_t, td3::kStageCount> stages_at_start_{};
   uint64_t pcie_at_start_ = 0, host_ps_ = 0, host_at_start_ = 0;
   bool trained_ = false;
-  IterationTime last_, training_total_;
-  int64_t training_iterations_ = 0;
+  IterationTime last_, training_total_, all_total_;
+  int64_t training_iterations_ = 0, all_iterations_ = 0;
 };
 
 }  // namespace td3sim

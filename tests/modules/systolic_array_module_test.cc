@@ -80,8 +80,7 @@ TEST_P(ArrayModule, FastAndPeLevelAgreeBitForBitAndInCycles) {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, ArrayModule,
                          testing::Values(Shape{4, 4, false, 8, 8, 8}, Shape{4, 4, true, 8, 8, 8},
-                                         Shape{4, 3, false, 5, 7, 11},
-                                         Shape{3, 5, true, 9, 13, 6},
+                                         Shape{4, 3, false, 5, 7, 11}, Shape{3, 5, true, 9, 13, 6},
                                          Shape{8, 8, false, 1, 17, 9},
                                          Shape{16, 16, true, 33, 40, 20},
                                          Shape{16, 16, false, 20, 3, 35}));

@@ -102,7 +102,7 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
   EXPECT_EQ(replay.r()[0], 6.0f);
   EXPECT_EQ(replay.terminated()[0], 1.0f);
   EXPECT_EQ(s2_back, (std::vector<float>{7, 8, 9}));
-  EXPECT_EQ(write, cycles(64 + 2));               // 40 bytes on one channel
+  EXPECT_EQ(write, cycles(64 + 2));                // 40 bytes on one channel
   EXPECT_EQ(sample, cycles(64 + (256 / 32) * 2));  // 8 transitions per channel, 2 beats each
   EXPECT_EQ(hbm.stats().action("bytes_read"), 256u * 40u);
 }

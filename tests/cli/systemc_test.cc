@@ -1,0 +1,283 @@
+// The whole accelerator model end to end, through the td3sim binary: the summary's numbers on
+// a tiny config against closed forms computed here, bit-identical learning with the golden
+// agent, and a VCD trace read back.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+namespace td3sim {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::string capture(const std::string& args, int* code) {
+  const std::string cmd = std::string(TD3SIM_BINARY) + " --log-level warn " + args + " 2>/dev/null";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
+  const int status = pclose(pipe);
+  *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+fs::path fresh(const std::string& name) {
+  const fs::path dir = fs::path(testing::TempDir()) / ("systemc_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+// ---- the tiny system: a 4×4 array whose memories and converter never hold it up -------------
+
+const char* kTinyHardware =
+    " --set hw.array.rows=4 --set hw.array.cols=4"
+    " --set hw.converter.elements_per_cycle=65536 --set hw.converter.latency=0"
+    " --set hw.weight_buffer.ports=65536 --set hw.weight_buffer.latency=0"
+    " --set hw.intermediate_buffer.ports=65536 --set hw.intermediate_buffer.latency=0"
+    " --set hw.gradient_buffer.ports=65536 --set hw.gradient_buffer.latency=0";
+
+// The WS closed form on a 4×4 array.
+double ws(int64_t m, int64_t k, int64_t n) {
+  auto up = [](int64_t a, int64_t b) { return (a + b - 1) / b; };
+  return static_cast<double>(up(k, 4) * up(n, 4) * (2 * 4 + 4 + m - 2));
+}
+
+// Σ over the layers of a forward pass with batch M.
+double forward(int64_t m, const std::vector<int64_t>& sizes) {
+  double c = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) c += ws(m, sizes[l], sizes[l + 1]);
+  return c;
+}
+
+// Weight gradients of every layer, and deltas through layers 1.. (and layer 0 if `input`).
+double backward(int64_t b, const std::vector<int64_t>& sizes, bool grads, bool input) {
+  double c = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) {
+    if (grads) c += ws(sizes[l], b, sizes[l + 1]);
+    if (l > 0 || input) c += ws(b, sizes[l + 1], sizes[l]);
+  }
+  return c;
+}
+
+int64_t params(const std::vector<int64_t>& sizes) {
+  int64_t n = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) n += sizes[l] * sizes[l + 1] + sizes[l + 1];
+  return n;
+}
+
+TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
+  int code = 0;
+  const std::string out =
+      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
+                          " --set td3.hidden=[8,8] --set td3.batch_size=8") +
+                  kTinyHardware,
+              &code);
+  ASSERT_EQ(code, 0) << out;
+  const json r = json::parse(out);
+  const int64_t B = 8;
+  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  // The paper's units at their defaults: loss unit 1 multiplier + 1 adder, WUU 2 + 1 and a
+  // special unit, 12 cycles of latency each; LFSR 16 words per cycle; HBM 32 channels of 32 B.
+  const double rmsprop = 3;  // max(ceil(4/2), 3/1, 2/1) cycles per parameter
+  std::map<std::string, double> expected = {
+      {"decision", 1 + forward(1, actor) + std::ceil(3 * 12 / 16.0)},
+      {"store", 64 + std::ceil(108 / 32.0)},
+      {"sample", std::ceil((B * 2 + B * 3 * 12) / 16.0) + 64 + std::ceil(108 / 32.0)},
+      {"target_actor_fw", forward(B, actor)},
+      {"target_critic_fw", 2 * forward(B, critic)},
+      {"critic_fw", 2 * forward(B, critic)},
+      {"critic_loss", 12 + B * 6},
+      {"critic_bp", 2 * backward(B, critic, true, false)},
+      {"critic_wu", 12 + rmsprop * 2 * params(critic)},
+      // Every second iteration (policy delay 2), so half on average over 10.
+      {"actor_fw", (forward(B, actor) + forward(B, critic)) / 2},
+      {"actor_loss", (12 + B * 1) / 2.0},
+      {"actor_bp", (backward(B, critic, false, true) + backward(B, actor, true, false)) / 2},
+      {"actor_wu", (12 + rmsprop * params(actor)) / 2},
+      {"target_sync", (12 + 2 * params(critic) + params(actor)) / 2.0},
+  };
+  const json& stages = r["cycles_per_iteration"]["by_stage"];
+  ASSERT_EQ(stages.size(), expected.size());
+  double accelerator = 0;
+  for (const auto& [stage, cycles] : expected) {
+    EXPECT_DOUBLE_EQ(stages[stage].get<double>(), cycles) << stage;
+    accelerator += cycles;
+  }
+  // Host: 50 µs per step; PCIe Gen3 ×16 at 85%: 1 µs plus bytes / bandwidth per transfer, for
+  // s (44 B), a (12 B), the transition (108 B) and the training command (4 B).
+  const double bandwidth = 8e9 * 128 / 130 / 8 * 16 * 0.85;
+  double pcie_ps = 0;
+  for (double bytes : {44.0, 12.0, 108.0, 4.0})
+    pcie_ps += std::llround(1e6 + bytes / bandwidth * 1e12);
+  const json& phases = r["cycles_per_iteration"]["by_phase"];
+  EXPECT_DOUBLE_EQ(phases["host"].get<double>(), 8000.0);
+  EXPECT_NEAR(phases["pcie"].get<double>(), pcie_ps * 160 / 1e6, 1e-9);
+  EXPECT_DOUBLE_EQ(phases["forward"].get<double>(),
+                   expected["target_actor_fw"] + expected["target_critic_fw"] +
+                       expected["critic_fw"] + expected["actor_fw"]);
+  const double total = accelerator + 8000.0 + pcie_ps * 160 / 1e6;
+  EXPECT_NEAR(r["cycles_per_iteration"]["total"].get<double>(), total, 1e-6);
+  EXPECT_NEAR(r["seconds_per_iteration"].get<double>(), total / 160e6, 1e-15);
+  EXPECT_NEAR(r["fips"].get<double>(), 160e6 / total, 1e-6);
+  EXPECT_EQ(r["training_iterations"], 10);
+  // Nothing the kernel's clock saw is left out of the phases.
+  EXPECT_EQ(r["all_iterations"]["count"], 30);
+  EXPECT_NEAR(r["kernel_seconds"].get<double>(), r["all_iterations"]["seconds"].get<double>(),
+              1e-12);
+  // The array's MACs are the GEMMs' own: per training iteration the same closed shapes.
+  EXPECT_GT(r["array"]["utilisation_while_busy"].get<double>(), 0.0);
+  EXPECT_LE(r["array"]["utilisation_while_busy"].get<double>(), 1.0);
+}
+
+// ---- bit identity with the golden agent -------------------------------------------------------
+
+std::string tiny_run(const fs::path& out, const std::string& model) {
+  return "run --env hopper --variant bfp12_ts1 --seed 5 --model " + model + " --out " +
+         out.string() +
+         " --steps 2400 --set td3.hidden=[16,16] --set td3.critic.shared_width=20"
+         " --set td3.critic.subset=12 --set td3.batch_size=16 --set td3.start_steps=300"
+         " --set td3.replay_capacity=3000 --set run.eval_every=800 --set run.eval_episodes=1"
+         " --set run.checkpoint_every=0 --set run.progress_seconds=0";
+}
+
+TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
+  const fs::path golden = fresh("golden"), model = fresh("model");
+  int code = 0;
+  capture(tiny_run(golden, "functional"), &code);
+  ASSERT_EQ(code, 0);
+  capture(tiny_run(model, "systemc"), &code);
+  ASSERT_EQ(code, 0);
+  // 2100 training iterations after 300 random start steps, 1050 policy-delay cycles.
+  const json summary = json::parse(read(model / "summary.json"));
+  EXPECT_EQ(summary["train_iterations"], 2100);
+  EXPECT_EQ(summary["accelerator"]["training_iterations"], 2100);
+  for (const char* f : {"metrics.csv", "eval.csv"}) {
+    EXPECT_EQ(read(golden / f), read(model / f)) << f;
+  }
+  int compared = 0;
+  for (const auto& e : fs::directory_iterator(golden / "checkpoint")) {
+    const std::string name = e.path().filename().string();
+    if (name == "manifest.json") continue;
+    EXPECT_EQ(read(e.path()), read(model / "checkpoint" / name)) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 40);
+  json a = json::parse(read(golden / "checkpoint" / "manifest.json"));
+  json b = json::parse(read(model / "checkpoint" / "manifest.json"));
+  EXPECT_TRUE(b.contains("accelerator"));
+  b.erase("accelerator");
+  b.erase("cycles_rows");
+  EXPECT_EQ(a, b);
+  // One cycles.csv row per training iteration; each row's phases add up to its total.
+  std::istringstream csv(read(model / "cycles.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "step,total,host,pcie,decision,sample,forward,backward,loss,weight_update,"
+            "target_sync");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    std::vector<double> v;
+    while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 11u);
+    double sum = 0;
+    for (size_t i = 2; i < v.size(); ++i) sum += v[i];
+    EXPECT_NEAR(v[1], sum, 1e-6 * v[1]);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2100);
+}
+
+// ---- the VCD trace ------------------------------------------------------------------------------
+
+TEST(SystemC, WritesAVcdOfTheChosenWindow) {
+  const fs::path dir = fresh("trace");
+  const fs::path vcd = dir / "window.vcd";
+  int code = 0;
+  capture(std::string("run --env hopper --variant bfp12_ts1 --steps 320 --out ") +
+              (dir / "run").string() +
+              " --set td3.hidden=[16,16] --set td3.critic.shared_width=20"
+              " --set td3.critic.subset=12 --set td3.batch_size=16 --set td3.start_steps=300"
+              " --set run.eval_every=320 --set run.eval_episodes=1 --set trace.enabled=true"
+              " --set trace.first_iteration=305 --set trace.iterations=4 --set trace.path=" +
+              vcd.string(),
+          &code);
+  ASSERT_EQ(code, 0);
+  std::ifstream in(vcd);
+  ASSERT_TRUE(in) << vcd;
+  std::map<std::string, std::string> ids;  // signal name -> VCD identifier
+  std::string line, timescale;
+  bool in_timescale = false;
+  while (std::getline(in, line) && line.find("$enddefinitions") == std::string::npos) {
+    std::istringstream w(line);
+    std::string tag;
+    w >> tag;
+    if (tag == "$timescale") in_timescale = true;
+    if (in_timescale && tag != "$timescale" && tag != "$end")
+      timescale = tag + line.substr(line.find(tag) + tag.size());
+    if (tag == "$end") in_timescale = false;
+    if (tag == "$var") {
+      std::string kind, width, id, name;
+      w >> kind >> width >> id >> name;
+      ids[name] = id;
+    }
+  }
+  EXPECT_NE(timescale.find("1 ps"), std::string::npos) << timescale;
+  for (const char* s :
+       {"systolic_array_busy", "fp_bfp_converter_busy", "loss_unit_busy", "wuu_busy",
+        "lfsr_noise_busy", "hbm_busy", "weight_buffer_busy", "intermediate_buffer_busy",
+        "gradient_buffer_busy", "pcie_busy", "host_busy", "phase", "stage", "op",
+        "hbm_bytes_in_flight", "pcie_bytes_in_flight", "weight_buffer_bytes",
+        "intermediate_buffer_bytes", "gradient_buffer_bytes"}) {
+    EXPECT_TRUE(ids.count(s)) << s;
+  }
+  // Value changes: times strictly increase; the host is busy once per iteration for its 50 µs.
+  int64_t now = -1, host_rose_at = -1, host_pulses = 0, array_pulses = 0;
+  std::map<uint64_t, int> stages;
+  bool ordered = true;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      const int64_t t = std::stoll(line.substr(1));
+      ordered = ordered && t > now;
+      now = t;
+    } else if (line[0] == '0' || line[0] == '1') {
+      const std::string id = line.substr(1);
+      if (id == ids["host_busy"] && line[0] == '1') host_rose_at = now;
+      if (id == ids["host_busy"] && line[0] == '0' && host_rose_at >= 0) {
+        EXPECT_EQ(now - host_rose_at, 50000000) << "50 us in ps";
+        ++host_pulses;
+      }
+      if (id == ids["systolic_array_busy"] && line[0] == '1') ++array_pulses;
+    } else if (line[0] == 'b') {
+      const size_t space = line.find(' ');
+      if (line.substr(space + 1) == ids["stage"]) {
+        ++stages[std::stoull(line.substr(1, space - 1), nullptr, 2)];
+      }
+    }
+  }
+  EXPECT_TRUE(ordered);
+  EXPECT_GT(now, 0);
+  EXPECT_EQ(host_pulses, 4);
+  EXPECT_GE(array_pulses, 4);
+  for (uint64_t s = 1; s <= 14; ++s) EXPECT_TRUE(stages.count(s)) << "stage " << s;
+}
+
+}  // namespace
+}  // namespace td3sim
