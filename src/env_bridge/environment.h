@@ -29,6 +29,8 @@ struct EnvConfig {
   int max_episode_steps = 1000;             // steps after which an episode is truncated (TimeLimit)
   std::optional<double> reset_noise_scale;  // reset noise scale s; unset: the env's v4 default
   bool terminate_when_unhealthy = true;     // end the episode when the robot becomes unhealthy
+  double host_step_us = 50.0;  // host time of one step (MuJoCo, reward, obs) for the SystemC
+                               // model's FIPS; configs/envs/ give this machine's measurement
 };
 
 // A bad model file, a model that does not fit the env, or a bad action.

@@ -172,8 +172,9 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
     slowest = std::max(slowest, memory(Unit::gradient_buffer, tlm::TLM_WRITE_COMMAND, c_bytes));
     buffers_[2]->fill(c_bytes);
   } else {
-    const uint64_t inter = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes) +
-                           memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes);
+    const uint64_t read = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes);
+    const uint64_t inter =
+        read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, read);
     slowest =
         std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes)});
     buffers_[1]->fill(c_bytes);
@@ -190,10 +191,10 @@ void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
   op.compute = &compute;
   const uint64_t unit = send(Unit::loss_unit);
   op.compute = nullptr;
-  const uint64_t mem =
-      memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, f.elements * f.words_read * kWord) +
-      memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
-             f.elements * f.words_written * kWord);
+  const uint64_t read =
+      memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, f.elements * f.words_read * kWord);
+  const uint64_t mem = read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
+                                     f.elements * f.words_written * kWord, read);
   ++op_count_;
   advance(std::max(unit, mem));
 }
@@ -212,9 +213,11 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
   const int64_t weight_words = f.words_read - (optimizer ? 1 : 0);
   const uint64_t grads =
       optimizer ? memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND, f.elements * kWord) : 0;
+  const uint64_t weight_reads =
+      memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord);
   const uint64_t weights =
-      memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord) +
-      memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND, f.elements * f.words_written * kWord);
+      weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
+                            f.elements * f.words_written * kWord, weight_reads);
   if (optimizer) buffers_[2]->drain();
   ++op_count_;
   advance(std::max({unit, grads, weights}));

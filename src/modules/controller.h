@@ -52,7 +52,7 @@ const char* unit_name(Unit u);
 // values below. `op` codes: 0 none, 1 forward GEMM, 2 backward GEMM, 3 gradient GEMM, 4 loss,
 // 5 weight update, 6 random numbers, 7 replay sample.
 enum TraceValue {
-  kTracePhase,  // td3::Phase + 1 while a stage runs, else 0; 8 host, 9 pcie
+  kTracePhase,  // td3::Phase + 1 while a stage runs, 8 during the host's step, else 0
   kTraceStage,  // td3::Stage + 1 while a stage runs, else 0
   kTraceOp,
   kTraceHbmBytes,   // bytes in flight on HBM

@@ -7,15 +7,15 @@ namespace td3sim::modules {
 LfsrNoise::LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config,
                      const ClockDomain& clock)
     : sc_module(name), config_(config), clock_(clock) {
-  if (config.words_per_cycle < 1 || config.words_per_uniform < 1 || config.words_per_normal < 1) {
-    throw std::invalid_argument("lfsr_noise: words_per_cycle, _uniform and _normal must be >= 1");
+  if (config.words_per_cycle < 1 || config.words_per_index < 1 || config.words_per_normal < 1) {
+    throw std::invalid_argument("lfsr_noise: words_per_cycle, _index and _normal must be >= 1");
   }
   socket.register_b_transport(this, &LfsrNoise::b_transport);
 }
 
 uint64_t LfsrNoise::cycles(const td3::NoiseOp& op) const {
   const int64_t words =
-      op.uniforms * config_.words_per_uniform + op.normals * config_.words_per_normal;
+      op.uniforms + op.indices * config_.words_per_index + op.normals * config_.words_per_normal;
   return static_cast<uint64_t>((words + config_.words_per_cycle - 1) / config_.words_per_cycle);
 }
 
@@ -25,6 +25,7 @@ void LfsrNoise::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& d
   op->cycles = cycles(op->noise);
   stats_.busy(op->cycles);
   stats_.count("uniforms", static_cast<uint64_t>(op->noise.uniforms));
+  stats_.count("indices", static_cast<uint64_t>(op->noise.indices));
   stats_.count("normals", static_cast<uint64_t>(op->noise.normals));
   delay += clock_.time(op->cycles);
   trans.set_response_status(tlm::TLM_OK_RESPONSE);

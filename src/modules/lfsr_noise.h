@@ -1,8 +1,9 @@
 #pragma once
 // lfsr_noise: the random-number unit (td3/random_source.h: the 16-bit LFSR, x^16 + x^14 + x^13
-// + x^11 + 1). Contract: an OpExtension of kind noise asks for `uniforms` raw draws and `normals`
-// Gaussians; with `words_per_cycle` LFSR words per cycle it takes
-// ceil((uniforms · words_per_uniform + normals · words_per_normal) / words_per_cycle) cycles.
+// + x^11 + 1). Contract: an OpExtension of kind noise asks for `uniforms` reals, `indices`
+// integers and `normals` Gaussians; with `words_per_cycle` LFSR words per cycle it takes
+// ceil((uniforms + indices · words_per_index + normals · words_per_normal) / words_per_cycle)
+// cycles.
 // The numbers themselves come from the agent's RandomSource, so the two models draw the same.
 
 #include <tlm_utils/simple_target_socket.h>
@@ -16,7 +17,7 @@ namespace td3sim::modules {
 
 struct NoiseConfig {
   int words_per_cycle = 16;   // parallel LFSR words per cycle
-  int words_per_uniform = 2;  // below(n) takes two 16-bit words (a uniform action, one)
+  int words_per_index = 2;    // below(n) takes two 16-bit words
   int words_per_normal = 12;  // the Irwin-Hall Gaussian sums 12 words
 };
 

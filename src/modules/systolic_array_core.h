@@ -35,7 +35,7 @@ struct ArrayConfig {
   ArrayShape shape;            // one array
   int count = 1;               // P: identical arrays working on one GEMM at a time
   Split split = Split::batch;  // batch: rows of A; output: column folds of B
-  bool pe_level = false;       // run GEMMs with explicit operands on the clocked PE model
+  bool pe_level = false;       // testbenches: GEMMs with explicit operands on the clocked PE model
 };
 
 // Cycles of one (M×K)·(K×N) GEMM on one array (closed forms above).

@@ -83,7 +83,7 @@ std::vector<float> Agent::explore(const std::vector<float>& obs) {
   const Mat<float> s = Eigen::Map<const Mat<float>>(obs.data(), 1, obs_dim_);
   const Mat<float> pi = policy(s);
   std::vector<float> a(pi.data(), pi.data() + act_dim_);
-  exec_->noise(NoiseOp{0, act_dim_});
+  exec_->noise(NoiseOp{0, 0, act_dim_});
   const double sigma = config_.exploration_noise * max_action_;
   for (float& v : a) {
     v = std::clamp(v + static_cast<float>(sigma * explore_rng_.normal()), -max_action_,
@@ -94,7 +94,7 @@ std::vector<float> Agent::explore(const std::vector<float>& obs) {
 
 std::vector<float> Agent::random_action() {
   stage(Stage::decision, Net::actor);
-  exec_->noise(NoiseOp{act_dim_, 0});
+  exec_->noise(NoiseOp{act_dim_, 0, 0});
   std::vector<float> a(act_dim_);
   for (float& v : a) v = static_cast<float>(explore_rng_.uniform(-max_action_, max_action_));
   return a;
@@ -111,7 +111,7 @@ TrainInfo Agent::train() {
   const CriticShape& shape = config_.critic;
   const int64_t subset_draws =
       shape.topology == Topology::ts ? int64_t{shape.shared_layers} * shape.subset : 0;
-  exec_->noise(NoiseOp{B + subset_draws, int64_t{B} * act_dim_});
+  exec_->noise(NoiseOp{0, B + subset_draws, int64_t{B} * act_dim_});
   exec_->sample(SampleOp{B, static_cast<int64_t>(sizeof(float)) * (2 * obs_dim_ + act_dim_ + 2)});
 
   indices_.resize(B);

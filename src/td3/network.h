@@ -31,15 +31,24 @@ using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 template <class S>
 struct Kernels;
 
+// The part of a GEMM the hardware computes when node subsets (TS) leave rows or columns of the
+// result unused: its extent as M, K, N (a negative value: the operand's full size). The math is
+// unchanged (unused results are zeroed by the caller); only the op handed to the executor shrinks.
+struct Extent {
+  int64_t m = -1, k = -1, n = -1;
+};
+
 template <>
 struct Kernels<double> {
   void forward(const Mat<double>& x, const Mat<double>& w, Mat<double>& out) const {
     out.noalias() = x * w;
   }
-  void backward(const Mat<double>& d, const Mat<double>& w, Mat<double>& out) const {
+  void backward(const Mat<double>& d, const Mat<double>& w, Mat<double>& out,
+                const Extent& = {}) const {
     out.noalias() = d * w.transpose();
   }
-  void gradient(const Mat<double>& x, const Mat<double>& d, Mat<double>& out) const {
+  void gradient(const Mat<double>& x, const Mat<double>& d, Mat<double>& out,
+                const Extent& = {}) const {
     out.noalias() = x.transpose() * d;
   }
 };
@@ -56,17 +65,19 @@ struct Kernels<float> {
   void forward(const Mat<float>& x, const Mat<float>& w, Mat<float>& out) const {
     run(GemmKind::forward, x, w, formats.forward, out);
   }
-  void backward(const Mat<float>& d, const Mat<float>& w, Mat<float>& out) const {
-    run(GemmKind::backward, d, w.transpose(), formats.backward, out);
+  void backward(const Mat<float>& d, const Mat<float>& w, Mat<float>& out,
+                const Extent& extent = {}) const {
+    run(GemmKind::backward, d, w.transpose(), formats.backward, out, extent);
   }
-  void gradient(const Mat<float>& x, const Mat<float>& d, Mat<float>& out) const {
-    run(GemmKind::gradient, x.transpose(), d, formats.gradient, out);
+  void gradient(const Mat<float>& x, const Mat<float>& d, Mat<float>& out,
+                const Extent& extent = {}) const {
+    run(GemmKind::gradient, x.transpose(), d, formats.gradient, out, extent);
   }
 
  private:
   template <class A, class B>
-  void run(GemmKind kind, const A& a, const B& b, const numerics::GemmFormat& f,
-           Mat<float>& out) const {
+  void run(GemmKind kind, const A& a, const B& b, const numerics::GemmFormat& f, Mat<float>& out,
+           const Extent& extent = {}) const {
     auto compute = [&] {
       if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
         out.noalias() = a * b;
@@ -77,7 +88,10 @@ struct Kernels<float> {
       }
     };
     if (executor) {
-      executor->gemm(GemmOp{kind, net, a.rows(), a.cols(), b.cols(), &f}, compute);
+      auto pick = [](int64_t active, Eigen::Index all) { return active >= 0 ? active : all; };
+      executor->gemm(GemmOp{kind, net, pick(extent.m, a.rows()), pick(extent.k, a.cols()),
+                            pick(extent.n, b.cols()), &f},
+                     compute);
     } else {
       compute();
     }

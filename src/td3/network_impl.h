@@ -1,6 +1,7 @@
 #pragma once
 // Template definitions of td3/network.h (float and double are used).
 
+#include <algorithm>
 #include <cassert>
 #include <numeric>
 #include <stdexcept>
@@ -80,8 +81,13 @@ const Mat<S>& Stack<S>::backward(const Mat<S>& dy, const Kernels<S>& k, const Ba
         if (!d.cols[j]) d.delta.col(j).setZero();
       }
     }
+    // With TS subsets the hardware computes only the chosen nodes' deltas and gradients.
+    const auto active = [&](const std::vector<uint8_t>& mask, int all) -> int64_t {
+      return bp.subsets && !mask.empty() ? std::count(mask.begin(), mask.end(), 1) : all;
+    };
+    const int64_t outs = active(d.cols, d.out()), ins = active(d.rows, d.in());
     if (bp.param_grads) {
-      k.gradient(input_of(l), d.delta, d.dw);
+      k.gradient(input_of(l), d.delta, d.dw, Extent{ins, -1, outs});
       d.db = d.delta.colwise().sum();
       if (bp.subsets && !d.rows.empty()) {
         for (int i = 0; i < d.in(); ++i) {
@@ -90,10 +96,11 @@ const Mat<S>& Stack<S>::backward(const Mat<S>& dy, const Kernels<S>& k, const Ba
       }
     }
     if (l > 0) {
-      k.backward(d.delta, d.w, layers_[l - 1].delta);  // scratch: overwritten by layer l-1
+      // Scratch: overwritten by layer l-1.
+      k.backward(d.delta, d.w, layers_[l - 1].delta, Extent{-1, outs, ins});
       upstream = &layers_[l - 1].delta;
     } else if (bp.input_grad) {
-      k.backward(d.delta, d.w, dx_);
+      k.backward(d.delta, d.w, dx_, Extent{-1, outs, ins});
     }
   }
   if (!bp.input_grad) dx_.resize(0, 0);

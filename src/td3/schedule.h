@@ -87,8 +87,9 @@ struct FpOp {
 
 // Random numbers drawn from the LFSR unit.
 struct NoiseOp {
-  int64_t uniforms = 0;  // raw draws (indices, subsets, uniform actions)
-  int64_t normals = 0;   // Gaussian draws
+  int64_t uniforms = 0;  // uniform reals (random actions): one 16-bit word each
+  int64_t indices = 0;   // uniform integers below n (batch indices, TS subsets): two words each
+  int64_t normals = 0;   // Gaussians: the Irwin-Hall sum of 12 words each
 };
 
 // Transitions read from the replay buffer.

@@ -368,6 +368,7 @@ void visit(V& v, env::EnvConfig& c) {
   v.field("max_episode_steps", c.max_episode_steps, Range{1, 1e9});
   v.field("reset_noise_scale", c.reset_noise_scale, Range{0, 10});
   v.field("terminate_when_unhealthy", c.terminate_when_unhealthy);
+  v.field("host_step_us", c.host_step_us, Range{0, 1e9});
 }
 
 template <class V>
@@ -377,7 +378,6 @@ void visit(V& v, modules::ArrayConfig& c) {
   v.field("double_buffer", c.shape.double_buffer);
   v.field("count", c.count, Range{1, 65536});
   v.field("split", c.split);
-  v.field("pe_level", c.pe_level);
 }
 
 template <class V>
@@ -414,7 +414,7 @@ void visit(V& v, modules::FpUnitConfig& c) {
 template <class V>
 void visit(V& v, modules::NoiseConfig& c) {
   v.field("words_per_cycle", c.words_per_cycle, Range{1, 65536});
-  v.field("words_per_uniform", c.words_per_uniform, Range{1, 64});
+  v.field("words_per_index", c.words_per_index, Range{1, 64});
   v.field("words_per_normal", c.words_per_normal, Range{1, 64});
 }
 
@@ -434,7 +434,6 @@ const std::vector<std::string>& step_time_names() {
 template <class V>
 void visit(V& v, HostConfig& c) {
   v.field("step_time", c.step_time, OneOf{step_time_names()});
-  v.field("step_us", c.step_us, Range{0, 1e9});
 }
 
 template <class V>

@@ -32,9 +32,8 @@ class ConfigError : public std::runtime_error {
 
 // The host's side of a full iteration (configs/hw/*.yaml, key host).
 struct HostConfig {
-  std::string step_time = "config";  // config: step_us for every env step (reproducible FIPS);
-                                     // measured: the MuJoCo step's own wall time
-  double step_us = 50.0;             // host time per env step: MuJoCo step, reward, bookkeeping
+  std::string step_time = "config";  // config: env.host_step_us per step (reproducible FIPS);
+                                     // measured: each MuJoCo step's own wall time
 };
 
 // The accelerator (configs/hw/*.yaml): one struct per module, read and checked in config.cc.

@@ -154,7 +154,7 @@ std::vector<float> Td3liteTop::decide(const std::vector<float>& obs, bool random
 
 void Td3liteTop::host_step(double measured_seconds) {
   const double seconds =
-      config_.hw.host.step_time == "measured" ? measured_seconds : config_.hw.host.step_us * 1e-6;
+      config_.hw.host.step_time == "measured" ? measured_seconds : config_.env.host_step_us * 1e-6;
   const uint64_t ps = static_cast<uint64_t>(std::llround(seconds * 1e12));
   const sc_time start = sc_core::sc_time_stamp() + qk_.get_local_time();
   host_ps_ += ps;

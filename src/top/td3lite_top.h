@@ -2,11 +2,13 @@
 // td3lite_top: the TD3lite accelerator built from a config (paper Fig. 4), with the host's PCIe
 // bridge in front of it:
 //
-//   host thread ─ pcie_bridge ─> controller ─┬─> systolic_array     ─┬─> weight_buffer
-//                                            ├─> fp_bfp_converter     ├─> intermediate_buffer
-//                                            ├─> loss_unit, wuu       └─> gradient_buffer
+//   host thread ─ pcie_bridge ─> controller ─┬─> systolic_array
+//                                            ├─> fp_bfp_converter
+//                                            ├─> loss_unit, wuu
 //                                            ├─> lfsr_noise
-//                                            └─> hbm_replay_buffer
+//                                            ├─> hbm_replay_buffer
+//                                            └─> weight_buffer, intermediate_buffer,
+//                                                gradient_buffer
 //
 // The host side runs in one SC_THREAD (run()): the caller's loop steps MuJoCo and calls
 // decide / store / train, each a PCIe transaction; the host owns the TLM quantum keeper and

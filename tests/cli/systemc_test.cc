@@ -81,11 +81,11 @@ int64_t params(const std::vector<int64_t>& sizes) {
 
 TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
   int code = 0;
-  const std::string out =
-      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
-                          " --set td3.hidden=[8,8] --set td3.batch_size=8") +
-                  kTinyHardware,
-              &code);
+  const std::string out = capture(
+      std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
+                  " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50") +
+          kTinyHardware,
+      &code);
   ASSERT_EQ(code, 0) << out;
   const json r = json::parse(out);
   const int64_t B = 8;
@@ -214,7 +214,8 @@ TEST(SystemC, WritesAVcdOfTheChosenWindow) {
               (dir / "run").string() +
               " --set td3.hidden=[16,16] --set td3.critic.shared_width=20"
               " --set td3.critic.subset=12 --set td3.batch_size=16 --set td3.start_steps=300"
-              " --set run.eval_every=320 --set run.eval_episodes=1 --set trace.enabled=true"
+              " --set run.eval_every=320 --set run.eval_episodes=1 --set env.host_step_us=50"
+              " --set trace.enabled=true"
               " --set trace.first_iteration=305 --set trace.iterations=4 --set trace.path=" +
               vcd.string(),
           &code);

@@ -119,7 +119,7 @@ TEST_F(ConfigTest, UnknownKeySuggestsTheNearestAndListsTheAllowed) {
   EXPECT_EQ(error_of(run), run +
                                ":3: env.nmae: unknown key (did you mean 'name'? allowed: name, "
                                "model, max_episode_steps, reset_noise_scale, "
-                               "terminate_when_unhealthy)");
+                               "terminate_when_unhealthy, host_step_us)");
 }
 
 TEST_F(ConfigTest, UnknownKeyWithoutCloseMatchHasNoSuggestion) {

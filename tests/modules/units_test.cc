@@ -133,7 +133,7 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
     d.push_back(tb.transport(1, op.payload()));
     d.push_back(tb.transport(2, op.payload()));
     op.ext().kind = OpExtension::Kind::noise;
-    op.ext().noise = {256, 768};
+    op.ext().noise = {3, 256, 768};
     d.push_back(tb.transport(3, op.payload()));
   });
   EXPECT_EQ(d[0], cycles(4 + 63));  // 1000 values, 16 per cycle
@@ -142,7 +142,7 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   EXPECT_EQ(d[2], cycles(12 + 125 * 3));  // 8 lanes
   EXPECT_EQ(updates, 2);
   EXPECT_EQ(wuu.stats().action("fp32_multiplies"), 4000u);
-  EXPECT_EQ(d[3], cycles((256 * 2 + 768 * 12) / 16));
+  EXPECT_EQ(d[3], cycles((3 + 256 * 2 + 768 * 12 + 15) / 16));
 }
 
 TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {

@@ -145,5 +145,87 @@ TEST(Agent, ActionsStayInsideTheBox) {
   }
 }
 
+namespace schedule_test {
+
+// Records the schedule: stages, GEMM shapes, fp32 work; runs every op's code exactly once.
+struct Recorder : Executor {
+  std::vector<Stage> stages;
+  std::vector<std::pair<Stage, GemmOp>> gemms;
+  std::vector<FpOp> updates;
+  int computed = 0;
+  void stage(Stage s) override { stages.push_back(s); }
+  void gemm(const GemmOp& op, Compute compute) override {
+    gemms.emplace_back(stages.back(), op);
+    compute();
+    ++computed;
+  }
+  void loss(const FpOp&, Compute compute) override {
+    compute();
+    ++computed;
+  }
+  void update(const FpOp& op, Compute compute) override {
+    updates.push_back(op);
+    compute();
+    ++computed;
+  }
+};
+
+}  // namespace schedule_test
+
+TEST(Schedule, AnExecutorSeesEveryStageAndOpAndChangesNoResult) {
+  Td3Config c = small_config();
+  c.critic = {Topology::ts, 1, 20, 12};  // trunk 7 → 20 (12 chosen), heads 20 → 16 → 1
+  Agent direct(c, 5, 2, 1.0f, 4), recorded(c, 5, 2, 1.0f, 4);
+  fill(direct, 50, 5, 2);
+  fill(recorded, 50, 5, 2);
+  schedule_test::Recorder rec;
+  recorded.set_executor(&rec);
+  for (int i = 0; i < 2; ++i) {
+    direct.train();
+    recorded.train();
+  }
+  EXPECT_EQ(weights(direct), weights(recorded)) << "the executor must not change the math";
+  const std::vector<Stage> one = {Stage::sample,    Stage::target_actor_fw, Stage::target_critic_fw,
+                                  Stage::critic_fw, Stage::critic_loss,     Stage::critic_bp,
+                                  Stage::critic_wu};
+  std::vector<Stage> expected = one;
+  expected.insert(expected.end(), one.begin(), one.end());
+  for (Stage s :
+       {Stage::actor_fw, Stage::actor_loss, Stage::actor_bp, Stage::actor_wu, Stage::target_sync}) {
+    expected.push_back(s);  // the second iteration updates the actor (policy delay 2)
+  }
+  EXPECT_EQ(rec.stages, expected);
+  EXPECT_EQ(rec.computed, static_cast<int>(rec.gemms.size() + rec.updates.size()) + 3);
+
+  // Critic BP on the TS subset: the trunk's gradient has 12 of 20 columns; the head's first
+  // layer's gradient has 12 of its 20 rows, and the deltas it sends down 12 of 20 columns.
+  bool trunk_grad = false, head_grad = false, into_trunk = false;
+  for (const auto& [stage, op] : rec.gemms) {
+    if (stage != Stage::critic_bp) continue;
+    EXPECT_EQ(op.net, Net::critic);
+    if (op.kind == GemmKind::gradient && op.m == 7 && op.n == 12) trunk_grad = true;
+    if (op.kind == GemmKind::gradient && op.m == 12 && op.n == 16) head_grad = true;
+    if (op.kind == GemmKind::backward && op.k == 16 && op.n == 12) into_trunk = true;
+    EXPECT_NE(op.n, 20) << "no critic BP GEMM spans the whole shared layer";
+    EXPECT_EQ(op.kind == GemmKind::gradient ? op.k : op.m, 8) << "the batch";
+  }
+  EXPECT_TRUE(trunk_grad);
+  EXPECT_TRUE(head_grad);
+  EXPECT_TRUE(into_trunk);
+  // The actor's path through Q1 uses every node.
+  bool full_width = false;
+  for (const auto& [stage, op] : rec.gemms) {
+    if (stage == Stage::actor_bp && op.kind == GemmKind::backward && op.n == 20) full_width = true;
+  }
+  EXPECT_TRUE(full_width);
+  // WUU work: critics on the subset, the actor whole, then the target update of everything.
+  ASSERT_EQ(rec.updates.size(), 4u);
+  const int64_t trunk = 12 * 7 + 12, heads = 2 * (12 * 16 + 16 + 16 * 1 + 1);
+  EXPECT_EQ(rec.updates[0].elements, trunk + heads);
+  EXPECT_EQ(rec.updates[2].elements, 5 * 16 + 16 + 16 * 16 + 16 + 16 * 2 + 2);
+  EXPECT_EQ(rec.updates[3].elements,
+            (20 * 7 + 20) + 2 * (20 * 16 + 16 + 17) + rec.updates[2].elements);
+}
+
 }  // namespace
 }  // namespace td3sim::td3
