@@ -1,2 +1,59 @@
-# The TD3lite accelerator on an Alveo U50 (paper §V-A).
-clock_mhz: 160  # accelerator clock
+# The TD3lite accelerator as the paper describes it (Fig. 4, §V-A): one 16×16 weight-stationary
+# array at 160 MHz, a loss unit with one fp32 multiplier and adder, a WUU with two multipliers
+# and an adder, the replay buffer in the U50's HBM, PCIe Gen3 ×16 to the host. Every latency is
+# in cycles of the accelerator clock. This literal reading gives far fewer FIPS than the paper's
+# Table III (see docs/accelerator.md, "Calibration"). Every key: docs/accelerator.md.
+clock_mhz: 160                # accelerator clock
+array:                        # systolic_array
+  rows: 16                    # R: PEs along the reduction (weight rows)
+  cols: 16                    # C: PEs along the outputs (weight columns)
+  double_buffer: false        # shadow weight registers (next tile loads while one streams)
+  count: 1                    # P: arrays working on one GEMM together
+  split: batch                # batch: rows of A per array; output: column folds per array
+converter:                    # fp_bfp_converter
+  elements_per_cycle: 16      # values converted per cycle
+  latency: 4                  # pipeline cycles
+weight_buffer:                # bram_buffer: weights, target weights, optimizer state
+  capacity_kib: 4096
+  word_bits: 32
+  ports: 16                   # words per cycle
+  latency: 2
+intermediate_buffer:          # bram_buffer: batch, activations, deltas
+  capacity_kib: 4096
+  word_bits: 32
+  ports: 16
+  latency: 2
+gradient_buffer:              # bram_buffer: weight gradients until the update
+  capacity_kib: 1024
+  word_bits: 32
+  ports: 16
+  latency: 2
+hbm:                          # hbm_replay_buffer
+  channels: 32                # the U50's HBM2 pseudo-channels
+  bytes_per_cycle: 32         # per channel (a 256-bit AXI port at the kernel clock)
+  latency: 64                 # cycles to the first data
+  capacity_gib: 8
+loss_unit:                    # fp_unit: the loss (one multiplier, one adder)
+  multipliers: 1
+  adders: 1
+  special_units: 1
+  lanes: 1
+  latency: 12
+wuu:                          # fp_unit: RMSprop and the target update (two multipliers, one adder)
+  multipliers: 2
+  adders: 1
+  special_units: 1            # divide / square root
+  lanes: 1
+  latency: 12
+noise:                        # lfsr_noise
+  words_per_cycle: 16         # LFSR words per cycle
+  words_per_index: 2          # a batch index takes two 16-bit words
+  words_per_normal: 12        # the Irwin-Hall Gaussian sums 12 words
+pcie:                         # pcie_bridge (the U50: Gen3 ×16)
+  generation: 3
+  lanes: 16
+  efficiency: 0.85            # payload share of the line rate (TLP/DLLP overheads)
+  latency_ns: 1000            # L0 per transfer (descriptor, doorbell, completion)
+host:
+  step_time: config           # config: env.host_step_us per step; measured: the live wall time
+quantum_cycles: 100000        # the host's TLM quantum

@@ -37,6 +37,13 @@ void BramBuffer::reserve(const std::string& region, int64_t bytes) {
 void BramBuffer::fill(int64_t bytes) {
   dynamic_ += bytes;
   peak_ = std::max(peak_, occupancy_bytes());
+  if (!warned_ && occupancy_bytes() > capacity_bytes()) {
+    warned_ = true;
+    SC_REPORT_WARNING(name(),
+                      ("holds " + std::to_string(occupancy_bytes()) + " bytes, more than its " +
+                       std::to_string(capacity_bytes()) + "; raise capacity_kib")
+                          .c_str());
+  }
 }
 
 uint64_t BramBuffer::cycles(int64_t bytes) const {

@@ -7,6 +7,7 @@
 // traffic, not storage. A region that does not fit is an error at construction.
 
 #include <tlm_utils/simple_target_socket.h>
+#include <algorithm>
 #include <string>
 #include <systemc>
 #include <vector>
@@ -34,8 +35,11 @@ class BramBuffer : public sc_core::sc_module {
   uint64_t cycles(int64_t bytes) const;
   int64_t capacity_bytes() const { return config_.capacity_kib * 1024; }
   int64_t reserved_bytes() const { return reserved_; }
-  // The dynamic part of the occupancy (the intermediate results of one iteration).
+  // The dynamic part of the occupancy (the intermediate results of one iteration). The first
+  // time it exceeds the capacity, a warning names the buffer (the run goes on; the peak is
+  // reported).
   void fill(int64_t bytes);
+  void release(int64_t bytes) { dynamic_ -= std::min(bytes, dynamic_); }
   void drain() { dynamic_ = 0; }
   int64_t occupancy_bytes() const { return reserved_ + dynamic_; }
   int64_t peak_bytes() const { return peak_; }
@@ -53,6 +57,7 @@ class BramBuffer : public sc_core::sc_module {
   ClockDomain clock_;
   UnitStats stats_;
   int64_t reserved_ = 0, dynamic_ = 0, peak_ = 0;
+  bool warned_ = false;
 };
 
 }  // namespace td3sim::modules

@@ -126,7 +126,24 @@ void Controller::advance(uint64_t cycles) {
   }
 }
 
+bool Controller::transient_stage() const {
+  // What BP needs stays until the iteration ends: the batch and the main networks' FW
+  // activations. Target networks' activations and BP's deltas are gone once their stage ends.
+  switch (static_cast<Stage>(current_stage_)) {
+    case Stage::decision:
+    case Stage::target_actor_fw:
+    case Stage::target_critic_fw:
+    case Stage::critic_bp:
+    case Stage::actor_bp:
+      return true;
+    default:
+      return false;
+  }
+}
+
 void Controller::close_stage() {
+  buffers_[1]->release(transient_);
+  transient_ = 0;
   if (current_stage_ >= 0) stage_cycles_[current_stage_] += request_cycles_ - stage_start_;
   current_stage_ = -1;
   stage_start_ = request_cycles_;
@@ -178,6 +195,7 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
     slowest =
         std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes)});
     buffers_[1]->fill(c_bytes);
+    if (transient_stage()) transient_ += c_bytes;
   }
   ++op_count_;
   advance(slowest);

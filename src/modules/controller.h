@@ -100,6 +100,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0);
   void advance(uint64_t cycles);  // the current request's time moves on by `cycles`
   void close_stage();
+  bool transient_stage() const;  // the current stage's results are dropped at its end
   sc_core::sc_time now() const;  // absolute time of the current request's cycle count
 
   td3::Agent& agent_;
@@ -115,6 +116,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t request_cycles_ = 0, stage_start_ = 0;
   int current_stage_ = -1;
   int64_t op_count_ = 0;
+  int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
 };
 
 }  // namespace td3sim::modules

@@ -42,7 +42,7 @@ struct HwConfig {
   modules::ArrayConfig array;          // systolic_array
   modules::ConverterConfig converter;  // fp_bfp_converter
   modules::BramConfig weight_buffer{4096, 32, 16, 2};  // bram_buffer: weights, targets, optimizer
-  modules::BramConfig intermediate_buffer{2048, 32, 16, 2};  // activations, deltas, batch
+  modules::BramConfig intermediate_buffer{4096, 32, 16, 2};  // activations, deltas, batch
   modules::BramConfig gradient_buffer{1024, 32, 16, 2};      // weight gradients until the WU
   modules::HbmConfig hbm;                                    // hbm_replay_buffer
   modules::FpUnitConfig loss_unit{1, 1, 1, 1, 12};           // the paper: one multiplier, one adder

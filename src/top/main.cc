@@ -180,7 +180,7 @@ int run_rollout(const ConfigOptions& options, bool force) {
 int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill, bool as_json) {
   const Config config = options.load();
   env::Environment::make(config.env);  // a bad model fails before anything runs
-  if (fill <= 0) fill = config.td3.batch_size;
+  if (fill < 0) fill = config.td3.batch_size;
   const nlohmann::json r = estimate(config, iterations, fill);
   if (as_json) {
     std::printf("%s\n", r.dump(2).c_str());
@@ -310,7 +310,7 @@ int run(int argc, char** argv) {
       "FIPS and where every cycle goes, from N full iterations through the SystemC model "
       "after a short replay fill (no run directory)");
   ConfigOptions estimate_options;
-  int64_t iterations = 100, fill = 0;
+  int64_t iterations = 100, fill = -1;  // fill < 0: the batch size
   bool as_json = false;
   estimate_options.add_to(*estimate_cmd);
   estimate_cmd->add_option("-n,--iterations", iterations, "full iterations to time")

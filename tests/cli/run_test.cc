@@ -46,9 +46,10 @@ fs::path fresh(const std::string& name) {
 
 // Every file a run leaves that must be equal between equal runs.
 void expect_same_results(const fs::path& a, const fs::path& b) {
-  for (const char* f : {"metrics.csv", "eval.csv"}) {
+  for (const char* f : {"metrics.csv", "eval.csv", "cycles.csv"}) {
     EXPECT_EQ(read(a / f), read(b / f)) << f;
   }
+  EXPECT_TRUE(fs::exists(a / "cycles.csv")) << "the SystemC model's run (the default)";
   int compared = 0;
   for (const auto& e : fs::directory_iterator(a / "checkpoint")) {
     const std::string name = e.path().filename().string();
