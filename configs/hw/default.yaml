@@ -9,7 +9,8 @@ array:                        # systolic_array
   cols: 16                    # C: PEs along the outputs (weight columns)
   double_buffer: false        # shadow weight registers (next tile loads while one streams)
   count: 1                    # P: arrays working on one GEMM together
-  split: batch                # batch: rows of A per array; output: column folds per array
+  split: batch                # batch: rows of A per array; output: column folds per array;
+                              # heads: the two critic heads side by side (count >= 2)
 converter:                    # fp_bfp_converter
   elements_per_cycle: 16      # values converted per cycle
   latency: 4                  # pipeline cycles

@@ -50,8 +50,13 @@ bool is_bfp(const numerics::NumberFormat& f) {
 }  // namespace
 
 Controller::Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-                       std::array<BramBuffer*, 3> buffers, Tracer* tracer)
-    : sc_module(name), agent_(agent), clock_(clock), buffers_(buffers), tracer_(tracer) {
+                       std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads)
+    : sc_module(name),
+      agent_(agent),
+      clock_(clock),
+      buffers_(buffers),
+      tracer_(tracer),
+      parallel_heads_(parallel_heads) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(agent.replay().obs_dim());
 }
@@ -141,7 +146,14 @@ bool Controller::transient_stage() const {
   }
 }
 
+void Controller::join_heads() {
+  const uint64_t slower = std::max(head_cycles_[0], head_cycles_[1]);
+  head_cycles_ = {0, 0};
+  if (slower > 0) advance(slower);
+}
+
 void Controller::close_stage() {
+  join_heads();
   buffers_[1]->release(transient_);
   transient_ = 0;
   if (current_stage_ >= 0) stage_cycles_[current_stage_] += request_cycles_ - stage_start_;
@@ -163,18 +175,23 @@ void Controller::stage(Stage s) {
 }
 
 void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
-  if (tracer_) tracer_->value(kTraceOp, now(), kForward + static_cast<uint64_t>(g.kind));
+  const bool beside = parallel_heads_ && g.head >= 0;  // runs beside the other head
+  if (!beside) join_heads();
+  const uint64_t at = beside ? head_cycles_[g.head] : 0;  // the op's start within the request
+  if (tracer_) {
+    tracer_->value(kTraceOp, now() + clock_.time(at), kForward + static_cast<uint64_t>(g.kind));
+  }
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::convert;
   const bool bfp_a = g.format && is_bfp(g.format->left);
   const bool bfp_b = g.format && is_bfp(g.format->right);
   op.elements = (bfp_a ? g.m * g.k : 0) + (bfp_b ? g.k * g.n : 0);
-  const uint64_t convert = op.elements > 0 ? send(Unit::fp_bfp_converter) : 0;
+  const uint64_t convert = op.elements > 0 ? send(Unit::fp_bfp_converter, at) : 0;
 
   op.kind = OpExtension::Kind::gemm;
   op.gemm = g;
   op.compute = &compute;
-  const uint64_t compute_cycles = send(Unit::systolic_array);
+  const uint64_t compute_cycles = send(Unit::systolic_array, at);
   op.compute = nullptr;
 
   // Operands: A streams from the intermediate buffer; B is the stationary weight matrix (FW,
@@ -184,24 +201,29 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
                 c_bytes = g.m * g.n * kWord;
   uint64_t slowest = std::max(convert, compute_cycles);
   if (grad) {
-    slowest = std::max(slowest,
-                       memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes + b_bytes));
-    slowest = std::max(slowest, memory(Unit::gradient_buffer, tlm::TLM_WRITE_COMMAND, c_bytes));
+    slowest = std::max(
+        slowest, memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes + b_bytes, at));
+    slowest = std::max(slowest, memory(Unit::gradient_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, at));
     buffers_[2]->fill(c_bytes);
   } else {
-    const uint64_t read = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes);
+    const uint64_t read = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes, at);
     const uint64_t inter =
-        read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, read);
+        read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, at + read);
     slowest =
-        std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes)});
+        std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes, at)});
     buffers_[1]->fill(c_bytes);
     if (transient_stage()) transient_ += c_bytes;
   }
   ++op_count_;
-  advance(slowest);
+  if (beside) {
+    head_cycles_[g.head] += slowest;
+  } else {
+    advance(slowest);
+  }
 }
 
 void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
+  join_heads();
   if (tracer_) tracer_->value(kTraceOp, now(), kLoss);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
@@ -218,6 +240,7 @@ void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
 }
 
 void Controller::update(const td3::FpOp& f, td3::Compute compute) {
+  join_heads();
   if (tracer_) tracer_->value(kTraceOp, now(), kUpdate);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
@@ -242,6 +265,7 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
 }
 
 void Controller::noise(const td3::NoiseOp& n) {
+  join_heads();
   if (tracer_) tracer_->value(kTraceOp, now(), kNoise);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::noise;
@@ -251,6 +275,7 @@ void Controller::noise(const td3::NoiseOp& n) {
 }
 
 void Controller::sample(const td3::SampleOp& s) {
+  join_heads();
   if (tracer_) {
     tracer_->value(kTraceOp, now(), kSample);
     tracer_->value(kTraceHbmBytes, now(), s.transitions * s.bytes_per_transition);

@@ -76,9 +76,12 @@ class Controller : public sc_core::sc_module, public td3::Executor {
       weight_buffer{"weight_buffer"}, intermediate_buffer{"intermediate_buffer"},
       gradient_buffer{"gradient_buffer"};
 
-  // `buffers`: weight, intermediate, gradient (for occupancy); `tracer` may be null.
+  // `buffers`: weight, intermediate, gradient (for occupancy); `tracer` may be null;
+  // `parallel_heads`: the array is split by critic heads (Split::heads), so the two heads' GEMMs
+  // run side by side: each head's ops follow one another from the point where the heads fork,
+  // and the next other op starts when the slower head is done.
   Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-             std::array<BramBuffer*, 3> buffers, Tracer* tracer);
+             std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads = false);
 
   // Accelerator cycles spent in each stage since the start (or the restored checkpoint).
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
@@ -100,6 +103,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0);
   void advance(uint64_t cycles);  // the current request's time moves on by `cycles`
   void close_stage();
+  void join_heads();             // the heads split: time moves on by the slower head's cycles
   bool transient_stage() const;  // the current stage's results are dropped at its end
   sc_core::sc_time now() const;  // absolute time of the current request's cycle count
 
@@ -117,6 +121,8 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   int current_stage_ = -1;
   int64_t op_count_ = 0;
   int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
+  bool parallel_heads_;
+  std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork
 };
 
 }  // namespace td3sim::modules

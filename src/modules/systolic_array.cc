@@ -15,6 +15,9 @@ SystolicArray::SystolicArray(sc_core::sc_module_name name, const ArrayConfig& co
   if (config.shape.rows < 1 || config.shape.cols < 1 || config.count < 1) {
     throw std::invalid_argument("systolic_array: rows, cols and count must be at least 1");
   }
+  if (config.split == Split::heads && config.count < 2) {
+    throw std::invalid_argument("systolic_array: split heads needs count >= 2 (one half per head)");
+  }
   socket.register_b_transport(this, &SystolicArray::b_transport);
 }
 
@@ -29,7 +32,7 @@ void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& de
   uint64_t cycles = 0;
   if (op->compute) {
     (*op->compute)();
-    cycles = gemm_cycles(config_, g.m, g.k, g.n);
+    cycles = gemm_cycles(config_, g.m, g.k, g.n, g.head);
   } else {
     cycles = run_explicit(*op);
   }

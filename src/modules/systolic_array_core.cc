@@ -24,10 +24,14 @@ uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n
   return static_cast<uint64_t>(folds * (array.rows + stream));
 }
 
-uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n) {
-  const int64_t p = config.count;
+uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n, int head) {
+  int64_t p = config.count;
   if (p < 1) throw std::invalid_argument("gemm_cycles: the array count must be at least 1");
-  if (config.split == Split::batch) return ws_gemm_cycles(config.shape, ceil_div(m, p), k, n);
+  if (config.split == Split::heads) {
+    if (p < 2) throw std::invalid_argument("gemm_cycles: a heads split needs at least 2 arrays");
+    if (head >= 0) p = head == 0 ? p / 2 : p - p / 2;
+  }
+  if (config.split != Split::output) return ws_gemm_cycles(config.shape, ceil_div(m, p), k, n);
   // Output split: the column folds are dealt out to the arrays, each streaming all M rows.
   const int64_t col_folds = ceil_div(n, config.shape.cols);
   return ws_gemm_cycles(config.shape, m, k, ceil_div(col_folds, p) * config.shape.cols);

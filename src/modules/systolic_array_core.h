@@ -28,20 +28,24 @@ struct ArrayShape {
   bool double_buffer = false;  // shadow weight registers: the next tile loads while one streams
 };
 
-enum class Split { batch, output };  // how a GEMM is spread over several arrays
+// How P arrays share the work: batch: every GEMM on all arrays, rows of A dealt out; output:
+// every GEMM on all arrays, column folds dealt out; heads: the twin critics' own layers run side
+// by side, Q1's on one half of the arrays and Q2's on the other (batch split within a half),
+// everything else on all arrays (batch split).
+enum class Split { batch, output, heads };
 
 // The systolic_array module's parameters.
 struct ArrayConfig {
   ArrayShape shape;            // one array
   int count = 1;               // P: identical arrays working on one GEMM at a time
-  Split split = Split::batch;  // batch: rows of A; output: column folds of B
+  Split split = Split::batch;  // batch: rows of A; output: column folds; heads: see Split
   bool pe_level = false;       // testbenches: GEMMs with explicit operands on the clocked PE model
 };
 
 // Cycles of one (M×K)·(K×N) GEMM on one array (closed forms above).
 uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n);
-// The same on P arrays.
-uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n);
+// The same on the config's P arrays; `head`: the critic head the GEMM belongs to, or -1.
+uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n, int head = -1);
 
 using IntSums = Eigen::Matrix<int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

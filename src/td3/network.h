@@ -40,6 +40,7 @@ struct Extent {
 
 template <>
 struct Kernels<double> {
+  int head = -1;  // unused in double (see Kernels<float>)
   void forward(const Mat<double>& x, const Mat<double>& w, Mat<double>& out) const {
     out.noalias() = x * w;
   }
@@ -61,6 +62,7 @@ struct Kernels<float> {
   numerics::Rng* rng = nullptr;   // for stochastic rounding
   Executor* executor = nullptr;   // where the GEMMs run; null: here, untimed
   Net net = Net::actor;           // the network whose GEMMs these are (set by the agent)
+  int head = -1;                  // twin critics: the head (0: Q1, 1: Q2), else -1
 
   void forward(const Mat<float>& x, const Mat<float>& w, Mat<float>& out) const {
     run(GemmKind::forward, x, w, formats.forward, out);
@@ -90,7 +92,7 @@ struct Kernels<float> {
     if (executor) {
       auto pick = [](int64_t active, Eigen::Index all) { return active >= 0 ? active : all; };
       executor->gemm(GemmOp{kind, net, pick(extent.m, a.rows()), pick(extent.k, a.cols()),
-                            pick(extent.n, b.cols()), &f},
+                            pick(extent.n, b.cols()), &f, head},
                      compute);
     } else {
       compute();

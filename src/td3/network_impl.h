@@ -134,36 +134,45 @@ void TwinCritic<S>::init(numerics::Rng& rng) {
   heads_[1].init(rng);
 }
 
+// The kernels for head i: its GEMMs are tagged with the head, so that an executor may run the
+// two heads side by side.
+template <class S>
+Kernels<S> head_kernels(const Kernels<S>& k, int i) {
+  Kernels<S> h = k;
+  h.head = i;
+  return h;
+}
+
 template <class S>
 void TwinCritic<S>::forward(const Mat<S>& sa, const Kernels<S>& k, Mat<S>& q1, Mat<S>& q2) {
   const Mat<S>& h = trunk_.empty() ? sa : trunk_.forward(sa, k);
-  q1 = heads_[0].forward(h, k);
-  q2 = heads_[1].forward(h, k);
+  q1 = heads_[0].forward(h, head_kernels(k, 0));
+  q2 = heads_[1].forward(h, head_kernels(k, 1));
 }
 
 template <class S>
 const Mat<S>& TwinCritic<S>::forward_q1(const Mat<S>& sa, const Kernels<S>& k) {
   const Mat<S>& h = trunk_.empty() ? sa : trunk_.forward(sa, k);
-  return heads_[0].forward(h, k);
+  return heads_[0].forward(h, head_kernels(k, 0));
 }
 
 template <class S>
 void TwinCritic<S>::backward(const Mat<S>& dq1, const Mat<S>& dq2, const Kernels<S>& k) {
   const Backprop heads_bp{true, !trunk_.empty(), true};
   if (trunk_.empty()) {
-    heads_[0].backward(dq1, k, heads_bp);
-    heads_[1].backward(dq2, k, heads_bp);
+    heads_[0].backward(dq1, head_kernels(k, 0), heads_bp);
+    heads_[1].backward(dq2, head_kernels(k, 1), heads_bp);
     return;
   }
-  dh_ = heads_[0].backward(dq1, k, heads_bp);
-  dh_ += heads_[1].backward(dq2, k, heads_bp);
+  dh_ = heads_[0].backward(dq1, head_kernels(k, 0), heads_bp);
+  dh_ += heads_[1].backward(dq2, head_kernels(k, 1), heads_bp);
   trunk_.backward(dh_, k, Backprop{true, false, true});
 }
 
 template <class S>
 const Mat<S>& TwinCritic<S>::input_grad_q1(const Mat<S>& dq1, const Kernels<S>& k) {
   const Backprop bp{false, true, false};
-  const Mat<S>& dh = heads_[0].backward(dq1, k, bp);
+  const Mat<S>& dh = heads_[0].backward(dq1, head_kernels(k, 0), bp);
   return trunk_.empty() ? dh : trunk_.backward(dh, k, bp);
 }
 

@@ -74,6 +74,7 @@ struct GemmOp {
   Net net = Net::actor;
   int64_t m = 0, k = 0, n = 0;
   const numerics::GemmFormat* format = nullptr;
+  int head = -1;  // a twin critic's own layers: 0 (Q1) or 1 (Q2); -1: shared or another network
 };
 
 // fp32 work for the loss unit or the WUU: `elements` values, each taking `multiplies` and

@@ -130,7 +130,7 @@ TD3SIM_ENUM_NAMES(td3::TargetUpdate, {"soft", td3::TargetUpdate::soft},
 TD3SIM_ENUM_NAMES(td3::RngKind, {"lfsr16", td3::RngKind::lfsr16},
                   {"software", td3::RngKind::software})
 TD3SIM_ENUM_NAMES(modules::Split, {"batch", modules::Split::batch},
-                  {"output", modules::Split::output})
+                  {"output", modules::Split::output}, {"heads", modules::Split::heads})
 #undef TD3SIM_ENUM_NAMES
 
 template <class E>
@@ -630,6 +630,11 @@ void check_relations(const Config& c, const YAML::Node& root, const Origins& ori
     refuse("td3.critic.subset", std::to_string(t.critic.subset) + " is more than shared_width " +
                                     std::to_string(t.critic.shared_width) +
                                     " (allowed: 1 to shared_width)");
+  }
+  if (c.hw.array.split == modules::Split::heads && c.hw.array.count < 2) {
+    refuse("hw.array.split",
+           "heads needs hw.array.count >= 2, one half of the arrays per critic "
+           "head (allowed with count 1: batch, output)");
   }
   if (t.hidden.empty())
     refuse("td3.hidden", "is empty (allowed: a list of widths, e.g. [256, 256])");

@@ -334,7 +334,7 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, 65536))
       ->capture_default_str();
   gemm_cmd->add_option("--split", gemm.split, "how P arrays share the GEMM")
-      ->check(CLI::IsMember({"batch", "output"}))
+      ->check(CLI::IsMember({"batch", "output"}))  // heads: a property of whole iterations
       ->capture_default_str();
   gemm_cmd->add_option("--m", gemm.m, "M: rows of A (the batch)")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))

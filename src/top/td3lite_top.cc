@@ -77,9 +77,9 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_),
       intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_),
       gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_),
-      controller_("controller", agent, clock_,
-                  {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
-                  make_tracer(config, trace_path, tracer_)),
+      controller_(
+          "controller", agent, clock_, {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
+          make_tracer(config, trace_path, tracer_), config.hw.array.split == modules::Split::heads),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();

@@ -143,6 +143,26 @@ TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
   EXPECT_LE(r["array"]["utilisation_while_busy"].get<double>(), 1.0);
 }
 
+TEST(SystemC, TwoArraysSplitByHeadsRunTheCriticsSideBySide) {
+  int code = 0;
+  const std::string out =
+      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
+                          " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50"
+                          " --set hw.array.count=2 --set hw.array.split=heads") +
+                  kTinyHardware,
+              &code);
+  ASSERT_EQ(code, 0) << out;
+  const json stages = json::parse(out)["cycles_per_iteration"]["by_stage"];
+  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  // The actors split the batch over both arrays (4 rows each); each critic has an array to
+  // itself, so the two run in the time of one.
+  EXPECT_DOUBLE_EQ(stages["target_actor_fw"].get<double>(), forward(4, actor));
+  EXPECT_DOUBLE_EQ(stages["target_critic_fw"].get<double>(), forward(8, critic));
+  EXPECT_DOUBLE_EQ(stages["critic_fw"].get<double>(), forward(8, critic));
+  EXPECT_DOUBLE_EQ(stages["critic_bp"].get<double>(), backward(8, critic, true, false));
+  EXPECT_DOUBLE_EQ(stages["actor_fw"].get<double>(), (forward(4, actor) + forward(8, critic)) / 2);
+}
+
 // ---- bit identity with the golden agent -------------------------------------------------------
 
 std::string tiny_run(const fs::path& out, const std::string& model) {
