@@ -58,3 +58,8 @@ pcie:                         # pcie_bridge (the U50: Gen3 ×16)
 host:
   step_time: config           # config: env.host_step_us per step; measured: the live wall time
 quantum_cycles: 100000        # the host's TLM quantum
+resources: {include: costs/resources.yaml}  # resource cost table (docs/costs.md)
+energy: {include: costs/energy.yaml}        # energy per action (docs/costs.md)
+device:                       # the FPGA the design must fit
+  name: Alveo U50
+  capacity: {ff: 1743360, lut: 871680, bram36: 1344, dsp: 5952}

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/unit.h"
 
 namespace td3sim::modules {
@@ -46,6 +47,7 @@ class BramBuffer : public sc_core::sc_module {
   // BRAM36 blocks: ceil(ports / 2) banks (a BRAM36 has two ports), each ceil(word_bits / 36)
   // wide and ceil(bank depth / 1024) deep (1024 × 36 bits per block).
   int64_t bram36() const;
+  Resources resources() const { return {0, 0, static_cast<double>(bram36()), 0}; }
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
   const BramConfig& config() const { return config_; }

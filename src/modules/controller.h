@@ -26,6 +26,7 @@
 
 #include "modules/bram_buffer.h"
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/op_extension.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
@@ -86,6 +87,10 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // Accelerator cycles spent in each stage since the start (or the restored checkpoint).
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
   void restore_stage_cycles(const std::array<uint64_t, td3::kStageCount>& c) { stage_cycles_ = c; }
+
+  Resources resources(const ResourceCosts& c) const {
+    return {c.controller_ff, c.controller_lut, 0, 0};
+  }
 
   // td3::Executor
   void stage(td3::Stage s) override;

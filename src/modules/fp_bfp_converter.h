@@ -10,6 +10,7 @@
 #include <systemc>
 
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/op_extension.h"
 #include "modules/unit.h"
 
@@ -27,6 +28,10 @@ class FpBfpConverter : public sc_core::sc_module {
   FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
                  const ClockDomain& clock);
   uint64_t cycles(int64_t elements) const;
+  Resources resources(const ResourceCosts& c) const {  // per lane (element per cycle)
+    return Resources{c.converter_ff_per_lane, c.converter_lut_per_lane, 0, 0} *
+           config_.elements_per_cycle;
+  }
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
 

@@ -13,6 +13,7 @@
 #include <systemc>
 
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/op_extension.h"
 #include "modules/unit.h"
 
@@ -32,6 +33,12 @@ class FpUnit : public sc_core::sc_module {
 
   FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::FpOp& op) const;
+  Resources resources(const ResourceCosts& c) const {  // lanes × its fp32 operators
+    Resources lane = c.fp32_multiplier * config_.multipliers;
+    lane += c.fp32_adder * config_.adders;
+    lane += c.fp32_special * config_.special_units;
+    return lane * config_.lanes;
+  }
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
   const FpUnitConfig& config() const { return config_; }

@@ -10,6 +10,7 @@
 #include <systemc>
 
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/op_extension.h"
 #include "modules/unit.h"
 
@@ -27,6 +28,14 @@ class LfsrNoise : public sc_core::sc_module {
 
   LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::NoiseOp& op) const;
+  // LFSR words drawn so far (the power model's actions).
+  uint64_t words() const {
+    return stats_.action("uniforms") + stats_.action("indices") * config_.words_per_index +
+           stats_.action("normals") * config_.words_per_normal;
+  }
+  Resources resources(const ResourceCosts& c) const {
+    return Resources{c.noise_ff_per_word, c.noise_lut_per_word, 0, 0} * config_.words_per_cycle;
+  }
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
 

@@ -1,5 +1,6 @@
 #include "modules/systolic_array.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -23,6 +24,26 @@ SystolicArray::SystolicArray(sc_core::sc_module_name name, const ArrayConfig& co
 
 int64_t SystolicArray::pe_count() const {
   return int64_t{config_.count} * config_.shape.rows * config_.shape.cols;
+}
+
+Resources SystolicArray::resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const {
+  Resources one;
+  int weight_bits = 32;
+  if (pe.kind == numerics::Kind::fp32) {
+    one = c.fp32_multiplier;
+    one += c.fp32_adder;
+    one.ff += c.fp32_pe_ff;
+  } else {
+    const int bits = pe.mantissa_bits + 1;  // sign and magnitude
+    const int wide = std::max(c.dsp_a_bits, c.dsp_b_bits),
+              narrow = std::min(c.dsp_a_bits, c.dsp_b_bits);
+    one.dsp = std::ceil(double(bits) / wide) * std::ceil(double(bits) / narrow);
+    one.ff = c.pe_ff_per_bit * pe.mantissa_bits + c.pe_ff_base;
+    one.lut = c.pe_lut_per_bit * pe.mantissa_bits + c.pe_lut_base;
+    weight_bits = bits;
+  }
+  if (config_.shape.double_buffer) one.ff += weight_bits;
+  return one * static_cast<double>(pe_count());
 }
 
 void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {

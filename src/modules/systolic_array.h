@@ -12,6 +12,7 @@
 #include <systemc>
 
 #include "modules/clock.h"
+#include "modules/costs.h"
 #include "modules/op_extension.h"
 #include "modules/systolic_array_core.h"
 #include "modules/unit.h"
@@ -26,6 +27,10 @@ class SystolicArray : public sc_core::sc_module {
 
   const ArrayConfig& config() const { return config_; }
   int64_t pe_count() const;  // P·R·C
+  // P·R·C PEs for operands of format `pe` (the widest the GEMMs use): a BFP PE multiplies
+  // (m+1)-bit signed mantissas on ceil((m+1)/27)·ceil((m+1)/18) DSP48E2s (one up to m = 17);
+  // an fp32 PE is an fp32 multiplier and adder. Double buffering adds a shadow weight register.
+  Resources resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const;
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
 

@@ -437,6 +437,58 @@ void visit(V& v, HostConfig& c) {
 }
 
 template <class V>
+void visit(V& v, modules::Resources& c) {
+  v.field("ff", c.ff, Range{0, 1e9});
+  v.field("lut", c.lut, Range{0, 1e9});
+  v.field("bram36", c.bram36, Range{0, 1e9});
+  v.field("dsp", c.dsp, Range{0, 1e9});
+}
+
+template <class V>
+void visit(V& v, modules::ResourceCosts& c) {
+  v.field("dsp_a_bits", c.dsp_a_bits, Range{1, 64});
+  v.field("dsp_b_bits", c.dsp_b_bits, Range{1, 64});
+  v.section("fp32_multiplier", c.fp32_multiplier);
+  v.section("fp32_adder", c.fp32_adder);
+  v.section("fp32_special", c.fp32_special);
+  v.field("pe_ff_per_bit", c.pe_ff_per_bit, Range{0, 1e6});
+  v.field("pe_ff_base", c.pe_ff_base, Range{0, 1e6});
+  v.field("pe_lut_per_bit", c.pe_lut_per_bit, Range{0, 1e6});
+  v.field("pe_lut_base", c.pe_lut_base, Range{0, 1e6});
+  v.field("fp32_pe_ff", c.fp32_pe_ff, Range{0, 1e6});
+  v.field("converter_ff_per_lane", c.converter_ff_per_lane, Range{0, 1e6});
+  v.field("converter_lut_per_lane", c.converter_lut_per_lane, Range{0, 1e6});
+  v.field("noise_ff_per_word", c.noise_ff_per_word, Range{0, 1e6});
+  v.field("noise_lut_per_word", c.noise_lut_per_word, Range{0, 1e6});
+  v.field("controller_ff", c.controller_ff, Range{0, 1e9});
+  v.field("controller_lut", c.controller_lut, Range{0, 1e9});
+  v.section("shell", c.shell);
+}
+
+template <class V>
+void visit(V& v, modules::EnergyCosts& c) {
+  v.field("static_w", c.static_w, Range{0, 1e4});
+  v.field("fp32_mac_pj", c.fp32_mac_pj, Range{0, 1e6});
+  v.field("bfp_mac_pj_per_bit2", c.bfp_mac_pj_per_bit2, Range{0, 1e6});
+  v.field("bfp_mac_pj_base", c.bfp_mac_pj_base, Range{0, 1e6});
+  v.field("fp32_multiply_pj", c.fp32_multiply_pj, Range{0, 1e6});
+  v.field("fp32_add_pj", c.fp32_add_pj, Range{0, 1e6});
+  v.field("fp32_special_pj", c.fp32_special_pj, Range{0, 1e6});
+  v.field("conversion_pj", c.conversion_pj, Range{0, 1e6});
+  v.field("bram_read_pj_per_byte", c.bram_read_pj_per_byte, Range{0, 1e6});
+  v.field("bram_write_pj_per_byte", c.bram_write_pj_per_byte, Range{0, 1e6});
+  v.field("hbm_pj_per_byte", c.hbm_pj_per_byte, Range{0, 1e6});
+  v.field("pcie_pj_per_byte", c.pcie_pj_per_byte, Range{0, 1e6});
+  v.field("lfsr_word_pj", c.lfsr_word_pj, Range{0, 1e6});
+}
+
+template <class V>
+void visit(V& v, modules::DeviceConfig& c) {
+  v.field("name", c.name);
+  v.section("capacity", c.capacity);
+}
+
+template <class V>
 void visit(V& v, HwConfig& c) {
   v.field("clock_mhz", c.clock_mhz, Range{1, 2000});
   v.section("array", c.array);
@@ -451,6 +503,9 @@ void visit(V& v, HwConfig& c) {
   v.section("pcie", c.pcie);
   v.section("host", c.host);
   v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
+  v.section("resources", c.resources);
+  v.section("energy", c.energy);
+  v.section("device", c.device);
 }
 
 template <class V>
@@ -643,6 +698,36 @@ void check_relations(const Config& c, const YAML::Node& root, const Origins& ori
   }
 }
 
+// `key: file.yaml`, or `key: {include: file.yaml, other keys...}` whose keys win: replaces
+// parent[key] by the file's map (paths relative to `dir`; `replacement`, if set, instead of the
+// named file). Returns the file loaded, or "" when the section names none.
+std::string include_section(YAML::Node& parent, const char* key, const fs::path& dir,
+                            const std::string& parent_file, const std::string& replacement,
+                            Origins& origins, const std::string& path_of_key) {
+  YAML::Node section = parent[key];
+  YAML::Node include = section.IsMap() ? section["include"] : section;
+  std::string file;
+  if (!replacement.empty()) {
+    file = replacement;
+  } else if (include.IsDefined() && include.IsScalar()) {
+    file = (dir / include.Scalar()).lexically_normal().string();
+  }
+  if (file.empty()) return "";
+  const std::string wanted_by = origins.of(path_of_key, include) + " (" + path_of_key + ")";
+  YAML::Node loaded = load_file(file, wanted_by);
+  origins.set(path_of_key, file, true);
+  if (section.IsMap()) {
+    for (const auto& entry : section) {
+      const std::string name = entry.first.Scalar();
+      if (name == "include") continue;
+      loaded[name] = entry.second;
+      origins.set(path_of_key + "." + name, parent_file, true);
+    }
+  }
+  parent[key] = loaded;
+  return file;
+}
+
 }  // namespace
 
 std::string default_config_dir() {
@@ -661,28 +746,17 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
   const std::pair<const char*, const std::string&> keys[] = {
       {"env", includes.env}, {"hw", includes.hw}, {"td3", includes.td3}};
   for (const auto& [key, replacement] : keys) {
-    YAML::Node section = root[key];
-    // `key: file.yaml`, or `key: {include: file.yaml, other keys...}` whose keys win.
-    YAML::Node include = section.IsMap() ? section["include"] : section;
-    std::string file;
-    if (!replacement.empty()) {
-      file = replacement;
-    } else if (include.IsDefined() && include.IsScalar()) {
-      file = (dir / include.Scalar()).lexically_normal().string();
-    }
-    if (file.empty()) continue;
-    const std::string wanted_by = origins.of(key, include) + " (" + key + ")";
-    YAML::Node loaded = load_file(file, wanted_by);
-    origins.set(key, file, true);
-    if (section.IsMap()) {
-      for (const auto& entry : section) {
-        const std::string name = entry.first.Scalar();
-        if (name == "include") continue;
-        loaded[name] = entry.second;
-        origins.set(std::string(key) + "." + name, path, true);
+    const std::string file = include_section(root, key, dir, path, replacement, origins, key);
+    // The hardware config's cost tables may live in files of their own, beside it.
+    if (std::string(key) == "hw" && root["hw"].IsMap()) {
+      const fs::path hw_dir = file.empty() ? dir : fs::path(file).parent_path();
+      YAML::Node hw = root["hw"];
+      for (const char* table : {"resources", "energy"}) {
+        include_section(hw, table, hw_dir, file.empty() ? path : file, "", origins,
+                        std::string("hw.") + table);
       }
+      root["hw"] = hw;
     }
-    root[key] = loaded;
   }
   for (const Override& o : overrides) apply_override(root, o, origins);
 

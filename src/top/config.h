@@ -15,6 +15,7 @@
 #include "env_bridge/environment.h"
 #include "env_bridge/pcie_bridge.h"
 #include "modules/bram_buffer.h"
+#include "modules/costs.h"
 #include "modules/fp_bfp_converter.h"
 #include "modules/fp_unit.h"
 #include "modules/hbm_replay_buffer.h"
@@ -51,6 +52,9 @@ struct HwConfig {
   env::PcieConfig pcie;                       // pcie_bridge
   HostConfig host;                            // the host loop
   int64_t quantum_cycles = 100000;            // the host's TLM quantum, in accelerator cycles
+  modules::ResourceCosts resources;  // resource cost table (configs/hw/costs/resources.yaml)
+  modules::EnergyCosts energy;       // energy table (configs/hw/costs/energy.yaml)
+  modules::DeviceConfig device;      // the FPGA the design must fit
 };
 
 // `td3sim rollout`: play fixed policies in an environment, no learning.

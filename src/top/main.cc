@@ -204,6 +204,17 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
   }
   std::printf("array utilisation while busy %.1f%%\n",
               100.0 * r["array"]["utilisation_while_busy"].get<double>());
+  const nlohmann::json& res = r["resources"];
+  std::printf("resources on %s:", res["device"].get<std::string>().c_str());
+  for (const char* k : {"ff", "lut", "bram36", "dsp"}) {
+    std::printf("  %s %.0f (%.1f%%)", k, res["total"][k].get<double>(),
+                100.0 * res["utilisation"][k].get<double>());
+  }
+  std::printf("%s\n", res["fits"].get<bool>() ? "" : "  -- DOES NOT FIT");
+  const nlohmann::json& p = r["power"];
+  std::printf("power %.2f W (static %.2f, dynamic %.2f), %.2f FIPS/W\n",
+              p["total_w"].get<double>(), p["static_w"].get<double>(),
+              p["dynamic_w"].get<double>(), p["fips_per_w"].get<double>());
   return 0;
 }
 

@@ -284,7 +284,103 @@ json Td3liteTop::report() const {
   }
   r["buffers"] = buffers;
   r["hbm"] = {{"storage_bytes", hbm_.storage_bytes()}, {"occupancy_bytes", hbm_.occupancy_bytes()}};
+  r["resources"] = resources();
+  r["power"] = power();
   return r;
+}
+
+numerics::NumberFormat Td3liteTop::pe_format() const {
+  const td3::NumericsConfig& n = config_.td3.numerics;
+  numerics::NumberFormat widest = n.forward;
+  for (const numerics::NumberFormat* f : {&n.forward, &n.backward, &n.gradient}) {
+    if (f->kind == numerics::Kind::fp32) return *f;
+    if (f->mantissa_bits > widest.mantissa_bits) widest = *f;
+  }
+  return widest;
+}
+
+json Td3liteTop::resources() const {
+  const modules::ResourceCosts& c = config_.hw.resources;
+  const std::pair<const char*, modules::Resources> parts[] = {
+      {"systolic_array", array_.resources(c, pe_format())},
+      {"fp_bfp_converter",
+       pe_format().kind == numerics::Kind::fp32 ? modules::Resources{} : converter_.resources(c)},
+      {"loss_unit", loss_unit_.resources(c)},
+      {"wuu", wuu_.resources(c)},
+      {"lfsr_noise", noise_.resources(c)},
+      {"weight_buffer", weight_buffer_.resources()},
+      {"intermediate_buffer", intermediate_buffer_.resources()},
+      {"gradient_buffer", gradient_buffer_.resources()},
+      {"controller", controller_.resources(c)},
+      {"shell", c.shell},
+  };
+  auto as_json = [](const modules::Resources& r) {
+    return json{{"ff", r.ff}, {"lut", r.lut}, {"bram36", r.bram36}, {"dsp", r.dsp}};
+  };
+  json units;
+  modules::Resources total;
+  for (const auto& [name, r] : parts) {
+    units[name] = as_json(r);
+    total += r;
+  }
+  const modules::Resources& cap = config_.hw.device.capacity;
+  json over = json::array();
+  const std::pair<const char*, double> use[] = {{"ff", total.ff / cap.ff},
+                                                {"lut", total.lut / cap.lut},
+                                                {"bram36", total.bram36 / cap.bram36},
+                                                {"dsp", total.dsp / cap.dsp}};
+  json utilisation;
+  for (const auto& [name, u] : use) {
+    utilisation[name] = u;
+    if (u > 1.0) over.push_back(name);
+  }
+  return {
+      {"units", units},           {"total", as_json(total)},    {"device", config_.hw.device.name},
+      {"capacity", as_json(cap)}, {"utilisation", utilisation}, {"fits", over.empty()},
+      {"over_capacity", over}};
+}
+
+json Td3liteTop::power() const {
+  const modules::EnergyCosts& e = config_.hw.energy;
+  const int bits = pe_format().mantissa_bits + 1;
+  const double bfp_mac = e.bfp_mac_pj_base + e.bfp_mac_pj_per_bit2 * bits * bits;
+  auto fp_unit = [&](const modules::UnitStats& s) {
+    return s.action("fp32_multiplies") * e.fp32_multiply_pj +
+           s.action("fp32_adds") * e.fp32_add_pj + s.action("fp32_specials") * e.fp32_special_pj;
+  };
+  auto bram = [&](const modules::UnitStats& s) {
+    return s.action("bytes_read") * e.bram_read_pj_per_byte +
+           s.action("bytes_written") * e.bram_write_pj_per_byte;
+  };
+  const modules::UnitStats& a = array_.stats();
+  const modules::UnitStats& h = hbm_.stats();
+  const std::pair<const char*, double> picojoules[] = {
+      {"systolic_array", a.action("macs_fp32") * e.fp32_mac_pj + a.action("macs_bfp") * bfp_mac},
+      {"fp_bfp_converter", converter_.stats().action("conversions") * e.conversion_pj},
+      {"loss_unit", fp_unit(loss_unit_.stats())},
+      {"wuu", fp_unit(wuu_.stats())},
+      {"lfsr_noise", noise_.words() * e.lfsr_word_pj},
+      {"hbm_replay_buffer",
+       (h.action("bytes_read") + h.action("bytes_written")) * e.hbm_pj_per_byte},
+      {"weight_buffer", bram(weight_buffer_.stats())},
+      {"intermediate_buffer", bram(intermediate_buffer_.stats())},
+      {"gradient_buffer", bram(gradient_buffer_.stats())},
+      {"pcie_bridge", pcie_.stats().action("bytes") * e.pcie_pj_per_byte},
+  };
+  const double seconds = all_total_.seconds(config_.hw.clock_mhz);
+  json units;
+  double dynamic = 0;
+  for (const auto& [name, pj] : picojoules) {
+    const double w = seconds > 0 ? pj * 1e-12 / seconds : 0.0;
+    units[name] = w;
+    dynamic += w;
+  }
+  const double total = e.static_w + dynamic;
+  return {{"static_w", e.static_w},
+          {"dynamic_w", dynamic},
+          {"total_w", total},
+          {"units_w", units},
+          {"fips_per_w", total > 0 ? fips() / total : 0.0}};
 }
 
 json Td3liteTop::save() const {

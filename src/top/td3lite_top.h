@@ -83,6 +83,13 @@ class Td3liteTop : public sc_core::sc_module {
   void restore(const nlohmann::json& j);
 
   double fips() const;
+  // FF, LUT, BRAM36 and DSP per module, the shell, the total and the device's capacity.
+  nlohmann::json resources() const;
+  // Static plus each module's energy per action × actions over the simulated time (the whole
+  // run: random start steps included), in W, and FIPS per W.
+  nlohmann::json power() const;
+  // The format of the array's PEs: the widest of the three GEMMs' (fp32 if any is fp32).
+  numerics::NumberFormat pe_format() const;
 
  private:
   void sync();

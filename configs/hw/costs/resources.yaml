@@ -1,0 +1,22 @@
+# Resource cost table: what one operator or unit instance costs on an UltraScale+ FPGA. Each
+# module multiplies these by its own parameters (docs/costs.md has the formulas). STATUS: the
+# DSP48E2 shape is a fact of the device; the fp32 operator costs are the order of magnitude of
+# AMD's Floating-Point Operator (PG060) at full DSP usage; every other value is an uncalibrated
+# assumption until the calibrated U50 configs fit them against the paper's Table IV.
+dsp_a_bits: 27                 # DSP48E2 multiplier: signed 27 x 18 (UG579)
+dsp_b_bits: 18
+fp32_multiplier: {ff: 200, lut: 100, bram36: 0, dsp: 3}   # single precision, full DSP use
+fp32_adder: {ff: 350, lut: 250, bram36: 0, dsp: 2}        # single precision, full DSP use
+fp32_special: {ff: 800, lut: 900, bram36: 0, dsp: 0}      # divide or square root, LUT-based
+pe_ff_per_bit: 3               # BFP PE: FFs per mantissa bit (weight, input, pipeline)
+pe_ff_base: 50                 # BFP PE: FFs per PE (partial sum, control)
+pe_lut_per_bit: 6              # BFP PE: LUTs per mantissa bit
+pe_lut_base: 30                # BFP PE: LUTs per PE
+fp32_pe_ff: 96                 # fp32 PE: registers besides its multiplier and adder
+converter_ff_per_lane: 70      # fp32 -> BFP, per element per cycle
+converter_lut_per_lane: 120
+noise_ff_per_word: 20          # per LFSR word per cycle
+noise_lut_per_word: 10
+controller_ff: 6000            # schedule state machine, address generators
+controller_lut: 9000
+shell: {ff: 120000, lut: 90000, bram36: 160, dsp: 4}      # PCIe/XDMA, HBM controllers, clocks
