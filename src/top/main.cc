@@ -212,9 +212,9 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
   }
   std::printf("%s\n", res["fits"].get<bool>() ? "" : "  -- DOES NOT FIT");
   const nlohmann::json& p = r["power"];
-  std::printf("power %.2f W (static %.2f, dynamic %.2f), %.2f FIPS/W\n",
-              p["total_w"].get<double>(), p["static_w"].get<double>(),
-              p["dynamic_w"].get<double>(), p["fips_per_w"].get<double>());
+  std::printf("power %.2f W (static %.2f, dynamic %.2f), %.2f FIPS/W\n", p["total_w"].get<double>(),
+              p["static_w"].get<double>(), p["dynamic_w"].get<double>(),
+              p["fips_per_w"].get<double>());
   return 0;
 }
 

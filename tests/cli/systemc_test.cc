@@ -163,6 +163,72 @@ TEST(SystemC, TwoArraysSplitByHeadsRunTheCriticsSideBySide) {
   EXPECT_DOUBLE_EQ(stages["actor_fw"].get<double>(), (forward(4, actor) + forward(8, critic)) / 2);
 }
 
+// MACs of the same passes (M·K·N summed over the GEMMs).
+double forward_macs(int64_t m, const std::vector<int64_t>& sizes) {
+  double c = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) c += double(m) * sizes[l] * sizes[l + 1];
+  return c;
+}
+double backward_macs(int64_t b, const std::vector<int64_t>& sizes, bool grads, bool input) {
+  double c = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) {
+    if (grads) c += double(sizes[l]) * b * sizes[l + 1];
+    if (l > 0 || input) c += double(b) * sizes[l + 1] * sizes[l];
+  }
+  return c;
+}
+
+TEST(SystemC, PowerIsStaticPlusEnergyPerActionOverTimeAndResourcesSayWhatDoesNotFit) {
+  int code = 0;
+  std::string energies;
+  for (const char* k : {"fp32_mac_pj", "bfp_mac_pj_per_bit2", "fp32_multiply_pj", "fp32_add_pj",
+                        "fp32_special_pj", "conversion_pj", "bram_read_pj_per_byte",
+                        "bram_write_pj_per_byte", "hbm_pj_per_byte", "lfsr_word_pj"}) {
+    energies += std::string(" --set hw.energy.") + k + "=0";
+  }
+  const std::string out =
+      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
+                          " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50"
+                          " --set hw.energy.static_w=7 --set hw.energy.bfp_mac_pj_base=1"
+                          " --set hw.energy.pcie_pj_per_byte=2 --set hw.device.capacity.dsp=10"
+                          " --set hw.array.rows=4 --set hw.array.cols=4"
+                          " --set hw.weight_buffer.capacity_kib=64"
+                          " --set hw.intermediate_buffer.capacity_kib=64"
+                          " --set hw.gradient_buffer.capacity_kib=64") +
+                  energies,
+              &code);
+  ASSERT_EQ(code, 0) << out;
+  const json r = json::parse(out);
+  const int64_t B = 8;
+  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  // 10 training iterations (5 with the actor's update); the 20 fill steps act at random.
+  const double critic_macs = forward_macs(1, actor) + forward_macs(B, actor) +
+                             4 * forward_macs(B, critic) +
+                             2 * backward_macs(B, critic, true, false);
+  const double actor_macs = forward_macs(B, actor) + forward_macs(B, critic) +
+                            backward_macs(B, critic, false, true) +
+                            backward_macs(B, actor, true, false);
+  const double macs = 10 * critic_macs + 5 * actor_macs;
+  EXPECT_EQ(r["array"]["macs"].get<double>(), macs);
+  // PCIe: 44 + 12 + 108 bytes every step, 4 more per training iteration.
+  const double pcie_bytes = 30 * (44 + 12 + 108) + 10 * 4;
+  const double seconds = r["all_iterations"]["seconds"];
+  const json& p = r["power"];
+  EXPECT_DOUBLE_EQ(p["static_w"].get<double>(), 7.0);
+  EXPECT_NEAR(p["units_w"]["systolic_array"].get<double>(), macs * 1e-12 / seconds, 1e-15);
+  EXPECT_NEAR(p["units_w"]["pcie_bridge"].get<double>(), 2 * pcie_bytes * 1e-12 / seconds, 1e-15);
+  EXPECT_NEAR(p["total_w"].get<double>(), 7.0 + (macs + 2 * pcie_bytes) * 1e-12 / seconds, 1e-12);
+  EXPECT_NEAR(p["fips_per_w"].get<double>(), r["fips"].get<double>() / p["total_w"].get<double>(),
+              1e-9);
+  // 16 BFP12 PEs take one DSP48E2 each; the fp32 units 3 per multiplier and 2 per adder: the
+  // loss unit 5, the WUU 8; the shell 4. Against a 10-DSP device that does not fit.
+  const json& res = r["resources"];
+  EXPECT_EQ(res["units"]["systolic_array"]["dsp"].get<double>(), 16.0);
+  EXPECT_EQ(res["total"]["dsp"].get<double>(), 16.0 + 5 + 8 + 4);
+  EXPECT_FALSE(res["fits"].get<bool>());
+  EXPECT_EQ(res["over_capacity"], json::array({"dsp"}));
+}
+
 // ---- bit identity with the golden agent -------------------------------------------------------
 
 std::string tiny_run(const fs::path& out, const std::string& model) {

@@ -10,6 +10,7 @@
 #include "modules/fp_unit.h"
 #include "modules/hbm_replay_buffer.h"
 #include "modules/lfsr_noise.h"
+#include "modules/systolic_array.h"
 #include "support/testbench.h"
 #include "td3/optimizer.h"
 
@@ -143,6 +144,37 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   EXPECT_EQ(updates, 2);
   EXPECT_EQ(wuu.stats().action("fp32_multiplies"), 4000u);
   EXPECT_EQ(d[3], cycles((3 + 256 * 2 + 768 * 12 + 15) / 16));
+}
+
+TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
+  const ResourceCosts c;  // the shipped table's defaults
+  ArrayConfig config;     // 16×16
+  SystolicArray array("array", config, kClock);
+  auto dsp_per_pe = [&](int m) {
+    numerics::NumberFormat f;
+    f.kind = numerics::Kind::bfp;
+    f.mantissa_bits = m;
+    return array.resources(c, f).dsp / 256;
+  };
+  // Signed (m+1)-bit operands on the 27×18 multiplier.
+  EXPECT_EQ(dsp_per_pe(12), 1);
+  EXPECT_EQ(dsp_per_pe(17), 1);
+  EXPECT_EQ(dsp_per_pe(18), 2);
+  EXPECT_EQ(dsp_per_pe(24), 2);
+  EXPECT_EQ(array.resources(c, numerics::NumberFormat{}).dsp, 256 * (3 + 2));  // fp32 PEs
+  numerics::NumberFormat bfp12;
+  bfp12.kind = numerics::Kind::bfp;
+  bfp12.mantissa_bits = 12;
+  EXPECT_EQ(array.resources(c, bfp12).ff, 256 * (3 * 12 + 50));
+  ArrayConfig doubled = config;
+  doubled.shape.double_buffer = true;
+  doubled.count = 2;
+  SystolicArray two("two", doubled, kClock);
+  EXPECT_EQ(two.resources(c, bfp12).ff, 512 * (3 * 12 + 50 + 13)) << "a shadow weight register";
+  FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 4, 12}, kClock);
+  EXPECT_EQ(wuu.resources(c).dsp, 4 * (2 * 3 + 2));
+  BramBuffer bram("bram", BramConfig{64, 32, 4, 2}, kClock);
+  EXPECT_EQ(bram.resources().bram36, 16);
 }
 
 TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
