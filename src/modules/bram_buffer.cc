@@ -3,15 +3,9 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "modules/ceil_div.h"
+
 namespace td3sim::modules {
-
-namespace {
-
-int64_t ceil_div(int64_t a, int64_t b) {
-  return (a + b - 1) / b;
-}
-
-}  // namespace
 
 BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
                        const ClockDomain& clock)

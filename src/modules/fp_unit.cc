@@ -3,15 +3,9 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "modules/ceil_div.h"
+
 namespace td3sim::modules {
-
-namespace {
-
-int64_t ceil_div(int64_t a, int64_t b) {
-  return (a + b - 1) / b;
-}
-
-}  // namespace
 
 FpUnit::FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock)
     : sc_module(name), config_(config), clock_(clock) {

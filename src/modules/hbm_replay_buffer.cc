@@ -4,15 +4,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "modules/ceil_div.h"
+
 namespace td3sim::modules {
-
-namespace {
-
-int64_t ceil_div(int64_t a, int64_t b) {
-  return (a + b - 1) / b;
-}
-
-}  // namespace
 
 HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config,
                                  const ClockDomain& clock, td3::ReplayBuffer& replay)

@@ -3,15 +3,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "modules/ceil_div.h"
+
 namespace td3sim::modules {
-
-namespace {
-
-int64_t ceil_div(int64_t a, int64_t b) {
-  return (a + b - 1) / b;
-}
-
-}  // namespace
 
 uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n) {
   if (array.rows < 1 || array.cols < 1 || m < 0 || k < 0 || n < 0) {

@@ -9,10 +9,14 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "cli/run_results.h"
+
 namespace td3sim {
 namespace {
 
 namespace fs = std::filesystem;
+using testing_support::expect_same_results;
+using testing_support::read;
 
 int shell(const std::string& cmd) {
   const int status = std::system(cmd.c_str());
@@ -21,11 +25,6 @@ int shell(const std::string& cmd) {
 
 int run(const std::string& args) {
   return shell(std::string(TD3SIM_BINARY) + " --log-level warn " + args + " 2>/dev/null");
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
 }
 
 // A small but complete configuration: Hopper, TD3lite's numerics and sharing, tiny networks.
@@ -42,26 +41,6 @@ fs::path fresh(const std::string& name) {
   const fs::path dir = fs::path(testing::TempDir()) / ("run_" + name);
   fs::remove_all(dir);
   return dir;
-}
-
-// Every file a run leaves that must be equal between equal runs.
-void expect_same_results(const fs::path& a, const fs::path& b) {
-  for (const char* f : {"metrics.csv", "eval.csv", "cycles.csv"}) {
-    EXPECT_EQ(read(a / f), read(b / f)) << f;
-  }
-  EXPECT_TRUE(fs::exists(a / "cycles.csv")) << "the SystemC model's run (the default)";
-  int compared = 0;
-  for (const auto& e : fs::directory_iterator(a / "checkpoint")) {
-    const std::string name = e.path().filename().string();
-    if (name == "manifest.json") continue;
-    EXPECT_EQ(read(e.path()), read(b / "checkpoint" / name)) << name;
-    ++compared;
-  }
-  EXPECT_GT(compared, 40);
-  auto manifest = [](const fs::path& p) {
-    return nlohmann::json::parse(read(p / "checkpoint" / "manifest.json"));
-  };
-  EXPECT_EQ(manifest(a), manifest(b));
 }
 
 TEST(Run, WritesMetricsEvalSummaryAndCheckpoint) {

@@ -13,11 +13,14 @@
 #include <sstream>
 #include <vector>
 
+#include "cli/run_results.h"
+
 namespace td3sim {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using testing_support::read;
 
 std::string capture(const std::string& args, int* code) {
   const std::string cmd = std::string(TD3SIM_BINARY) + " --log-level warn " + args + " 2>/dev/null";
@@ -28,11 +31,6 @@ std::string capture(const std::string& args, int* code) {
   const int status = pclose(pipe);
   *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return out;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
 }
 
 fs::path fresh(const std::string& name) {
@@ -50,25 +48,30 @@ const char* kTinyHardware =
     " --set hw.intermediate_buffer.ports=65536 --set hw.intermediate_buffer.latency=0"
     " --set hw.gradient_buffer.ports=65536 --set hw.gradient_buffer.latency=0";
 
-// The WS closed form on a 4×4 array.
+// The cost of one (M×K)·(K×N) GEMM: the WS closed form on a 4×4 array, or its MACs.
 double ws(int64_t m, int64_t k, int64_t n) {
   auto up = [](int64_t a, int64_t b) { return (a + b - 1) / b; };
   return static_cast<double>(up(k, 4) * up(n, 4) * (2 * 4 + 4 + m - 2));
 }
+double macs(int64_t m, int64_t k, int64_t n) {
+  return static_cast<double>(m) * k * n;
+}
+using GemmCost = double (*)(int64_t, int64_t, int64_t);
 
 // Σ over the layers of a forward pass with batch M.
-double forward(int64_t m, const std::vector<int64_t>& sizes) {
+double forward(int64_t m, const std::vector<int64_t>& sizes, GemmCost cost = ws) {
   double c = 0;
-  for (size_t l = 0; l + 1 < sizes.size(); ++l) c += ws(m, sizes[l], sizes[l + 1]);
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) c += cost(m, sizes[l], sizes[l + 1]);
   return c;
 }
 
 // Weight gradients of every layer, and deltas through layers 1.. (and layer 0 if `input`).
-double backward(int64_t b, const std::vector<int64_t>& sizes, bool grads, bool input) {
+double backward(int64_t b, const std::vector<int64_t>& sizes, bool grads, bool input,
+                GemmCost cost = ws) {
   double c = 0;
   for (size_t l = 0; l + 1 < sizes.size(); ++l) {
-    if (grads) c += ws(sizes[l], b, sizes[l + 1]);
-    if (l > 0 || input) c += ws(b, sizes[l + 1], sizes[l]);
+    if (grads) c += cost(sizes[l], b, sizes[l + 1]);
+    if (l > 0 || input) c += cost(b, sizes[l + 1], sizes[l]);
   }
   return c;
 }
@@ -79,17 +82,26 @@ int64_t params(const std::vector<int64_t>& sizes) {
   return n;
 }
 
-TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
+// The tiny system: Hopper, BFP12 with separate critics of [8, 8], batch 8, 10 training iterations
+// after 20 random steps, a host step of 50 µs; `extra` adds or overrides keys.
+const int64_t B = 8;
+const std::vector<int64_t> kActor = {11, 8, 8, 3}, kCritic = {14, 8, 8, 1};
+
+json tiny_estimate(const std::string& extra) {
   int code = 0;
   const std::string out = capture(
-      std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
-                  " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50") +
-          kTinyHardware,
+      "estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
+      " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50" +
+          extra,
       &code);
-  ASSERT_EQ(code, 0) << out;
-  const json r = json::parse(out);
-  const int64_t B = 8;
-  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  EXPECT_EQ(code, 0) << out;
+  return code == 0 ? json::parse(out) : json::object();
+}
+
+TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
+  const json r = tiny_estimate(kTinyHardware);
+  ASSERT_TRUE(r.contains("fips"));
+  const std::vector<int64_t>&actor = kActor, &critic = kCritic;
   // The paper's units at their defaults: loss unit 1 multiplier + 1 adder, WUU 2 + 1 and a
   // special unit, 12 cycles of latency each; LFSR 16 words per cycle; HBM 32 channels of 32 B.
   const double rmsprop = 3;  // max(ceil(4/2), 3/1, 2/1) cycles per parameter
@@ -144,16 +156,10 @@ TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
 }
 
 TEST(SystemC, TwoArraysSplitByHeadsRunTheCriticsSideBySide) {
-  int code = 0;
-  const std::string out =
-      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
-                          " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50"
-                          " --set hw.array.count=2 --set hw.array.split=heads") +
-                  kTinyHardware,
-              &code);
-  ASSERT_EQ(code, 0) << out;
-  const json stages = json::parse(out)["cycles_per_iteration"]["by_stage"];
-  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  const json stages =
+      tiny_estimate(std::string(" --set hw.array.count=2 --set hw.array.split=heads") +
+                    kTinyHardware)["cycles_per_iteration"]["by_stage"];
+  const std::vector<int64_t>&actor = kActor, &critic = kCritic;
   // The actors split the batch over both arrays (4 rows each); each critic has an array to
   // itself, so the two run in the time of one.
   EXPECT_DOUBLE_EQ(stages["target_actor_fw"].get<double>(), forward(4, actor));
@@ -163,61 +169,39 @@ TEST(SystemC, TwoArraysSplitByHeadsRunTheCriticsSideBySide) {
   EXPECT_DOUBLE_EQ(stages["actor_fw"].get<double>(), (forward(4, actor) + forward(8, critic)) / 2);
 }
 
-// MACs of the same passes (M·K·N summed over the GEMMs).
-double forward_macs(int64_t m, const std::vector<int64_t>& sizes) {
-  double c = 0;
-  for (size_t l = 0; l + 1 < sizes.size(); ++l) c += double(m) * sizes[l] * sizes[l + 1];
-  return c;
-}
-double backward_macs(int64_t b, const std::vector<int64_t>& sizes, bool grads, bool input) {
-  double c = 0;
-  for (size_t l = 0; l + 1 < sizes.size(); ++l) {
-    if (grads) c += double(sizes[l]) * b * sizes[l + 1];
-    if (l > 0 || input) c += double(b) * sizes[l + 1] * sizes[l];
-  }
-  return c;
-}
-
 TEST(SystemC, PowerIsStaticPlusEnergyPerActionOverTimeAndResourcesSayWhatDoesNotFit) {
-  int code = 0;
   std::string energies;
   for (const char* k : {"fp32_mac_pj", "bfp_mac_pj_per_bit2", "fp32_multiply_pj", "fp32_add_pj",
                         "fp32_special_pj", "conversion_pj", "bram_read_pj_per_byte",
                         "bram_write_pj_per_byte", "hbm_pj_per_byte", "lfsr_word_pj"}) {
     energies += std::string(" --set hw.energy.") + k + "=0";
   }
-  const std::string out =
-      capture(std::string("estimate --env hopper --variant bfp12 --seed 1 -n 10 --fill 20 --json"
-                          " --set td3.hidden=[8,8] --set td3.batch_size=8 --set env.host_step_us=50"
-                          " --set hw.energy.static_w=7 --set hw.energy.bfp_mac_pj_base=1"
-                          " --set hw.energy.pcie_pj_per_byte=2 --set hw.device.capacity.dsp=10"
-                          " --set hw.array.rows=4 --set hw.array.cols=4"
-                          " --set hw.weight_buffer.capacity_kib=64"
-                          " --set hw.intermediate_buffer.capacity_kib=64"
-                          " --set hw.gradient_buffer.capacity_kib=64") +
-                  energies,
-              &code);
-  ASSERT_EQ(code, 0) << out;
-  const json r = json::parse(out);
-  const int64_t B = 8;
-  const std::vector<int64_t> actor = {11, 8, 8, 3}, critic = {14, 8, 8, 1};
+  const json r = tiny_estimate(
+      " --set hw.energy.static_w=7 --set hw.energy.bfp_mac_pj_base=1"
+      " --set hw.energy.pcie_pj_per_byte=2 --set hw.device.capacity.dsp=10"
+      " --set hw.array.rows=4 --set hw.array.cols=4 --set hw.weight_buffer.capacity_kib=64"
+      " --set hw.intermediate_buffer.capacity_kib=64 --set hw.gradient_buffer.capacity_kib=64" +
+      energies);
+  ASSERT_TRUE(r.contains("power"));
+  const std::vector<int64_t>&actor = kActor, &critic = kCritic;
   // 10 training iterations (5 with the actor's update); the 20 fill steps act at random.
-  const double critic_macs = forward_macs(1, actor) + forward_macs(B, actor) +
-                             4 * forward_macs(B, critic) +
-                             2 * backward_macs(B, critic, true, false);
-  const double actor_macs = forward_macs(B, actor) + forward_macs(B, critic) +
-                            backward_macs(B, critic, false, true) +
-                            backward_macs(B, actor, true, false);
-  const double macs = 10 * critic_macs + 5 * actor_macs;
-  EXPECT_EQ(r["array"]["macs"].get<double>(), macs);
+  const double critic_macs = forward(1, actor, macs) + forward(B, actor, macs) +
+                             4 * forward(B, critic, macs) +
+                             2 * backward(B, critic, true, false, macs);
+  const double actor_macs = forward(B, actor, macs) + forward(B, critic, macs) +
+                            backward(B, critic, false, true, macs) +
+                            backward(B, actor, true, false, macs);
+  const double total_macs = 10 * critic_macs + 5 * actor_macs;
+  EXPECT_EQ(r["array"]["macs"].get<double>(), total_macs);
   // PCIe: 44 + 12 + 108 bytes every step, 4 more per training iteration.
   const double pcie_bytes = 30 * (44 + 12 + 108) + 10 * 4;
   const double seconds = r["all_iterations"]["seconds"];
   const json& p = r["power"];
   EXPECT_DOUBLE_EQ(p["static_w"].get<double>(), 7.0);
-  EXPECT_NEAR(p["units_w"]["systolic_array"].get<double>(), macs * 1e-12 / seconds, 1e-15);
+  EXPECT_NEAR(p["units_w"]["systolic_array"].get<double>(), total_macs * 1e-12 / seconds, 1e-15);
   EXPECT_NEAR(p["units_w"]["pcie_bridge"].get<double>(), 2 * pcie_bytes * 1e-12 / seconds, 1e-15);
-  EXPECT_NEAR(p["total_w"].get<double>(), 7.0 + (macs + 2 * pcie_bytes) * 1e-12 / seconds, 1e-12);
+  EXPECT_NEAR(p["total_w"].get<double>(), 7.0 + (total_macs + 2 * pcie_bytes) * 1e-12 / seconds,
+              1e-12);
   EXPECT_NEAR(p["fips_per_w"].get<double>(), r["fips"].get<double>() / p["total_w"].get<double>(),
               1e-9);
   // 16 BFP12 PEs take one DSP48E2 each; the fp32 units 3 per multiplier and 2 per adder: the
@@ -251,23 +235,8 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
   const json summary = json::parse(read(model / "summary.json"));
   EXPECT_EQ(summary["train_iterations"], 2100);
   EXPECT_EQ(summary["accelerator"]["training_iterations"], 2100);
-  for (const char* f : {"metrics.csv", "eval.csv"}) {
-    EXPECT_EQ(read(golden / f), read(model / f)) << f;
-  }
-  int compared = 0;
-  for (const auto& e : fs::directory_iterator(golden / "checkpoint")) {
-    const std::string name = e.path().filename().string();
-    if (name == "manifest.json") continue;
-    EXPECT_EQ(read(e.path()), read(model / "checkpoint" / name)) << name;
-    ++compared;
-  }
-  EXPECT_GT(compared, 40);
-  json a = json::parse(read(golden / "checkpoint" / "manifest.json"));
-  json b = json::parse(read(model / "checkpoint" / "manifest.json"));
-  EXPECT_TRUE(b.contains("accelerator"));
-  b.erase("accelerator");
-  b.erase("cycles_rows");
-  EXPECT_EQ(a, b);
+  testing_support::expect_same_results(golden, model, /*same_model=*/false);
+  EXPECT_TRUE(json::parse(read(model / "checkpoint" / "manifest.json")).contains("accelerator"));
   // One cycles.csv row per training iteration; each row's phases add up to its total.
   std::istringstream csv(read(model / "cycles.csv"));
   std::string line;

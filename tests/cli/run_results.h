@@ -1,0 +1,46 @@
+#pragma once
+// Comparing what two `td3sim run`s left in their run directories.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace td3sim::testing_support {
+
+inline std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// What the learning left must be equal: metrics, evaluations, every checkpointed array and the
+// checkpoint's manifest. `same_model`: both ran the SystemC model, so cycles.csv and the
+// accelerator's counters must agree too; otherwise those (which only one run has) are left out.
+inline void expect_same_results(const std::filesystem::path& a, const std::filesystem::path& b,
+                                bool same_model = true) {
+  for (const char* f : {"metrics.csv", "eval.csv"}) EXPECT_EQ(read(a / f), read(b / f)) << f;
+  if (same_model) {
+    EXPECT_TRUE(std::filesystem::exists(a / "cycles.csv")) << "the SystemC model's run";
+    EXPECT_EQ(read(a / "cycles.csv"), read(b / "cycles.csv"));
+  }
+  int compared = 0;
+  for (const auto& e : std::filesystem::directory_iterator(a / "checkpoint")) {
+    const std::string name = e.path().filename().string();
+    if (name == "manifest.json") continue;
+    EXPECT_EQ(read(e.path()), read(b / "checkpoint" / name)) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 40);
+  auto manifest = [&](const std::filesystem::path& p) {
+    nlohmann::json m = nlohmann::json::parse(read(p / "checkpoint" / "manifest.json"));
+    if (!same_model) {
+      m.erase("accelerator");
+      m.erase("cycles_rows");
+    }
+    return m;
+  };
+  EXPECT_EQ(manifest(a), manifest(b));
+}
+
+}  // namespace td3sim::testing_support
