@@ -7,6 +7,7 @@ add_library(td3sim_top
   config.cc
   rollout.cc
   run_dir.cc
+  sweep.cc
   td3lite_top.cc
   train.cc
 )

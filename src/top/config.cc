@@ -784,3 +784,85 @@ std::string to_yaml(const Config& config) {
 }
 
 }  // namespace td3sim
+
+namespace td3sim {
+
+SweepConfig load_sweep(const std::string& path) {
+  const YAML::Node root = load_file(path, "");
+  auto scalar = [&](const char* key) { return root[key].IsDefined() && root[key].IsScalar(); };
+  auto where = [&](const YAML::Node& n) {
+    return path + (n.IsDefined() && n.Mark().line >= 0 ? ":" + std::to_string(n.Mark().line + 1)
+                                                       : std::string());
+  };
+  const std::vector<std::string> known = {"name",  "envs",   "variants", "seeds",
+                                          "steps", "config", "set",      "out"};
+  for (const auto& entry : root) {
+    const std::string key = entry.first.Scalar();
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      throw ConfigError(where(entry.first) + ": " + key +
+                        ": unknown key (allowed: name, envs, variants, seeds, steps, config, set, "
+                        "out)");
+    }
+  }
+  auto names_of = [&](const char* key, const std::vector<std::string>& allowed) {
+    const YAML::Node n = root[key];
+    if (!n.IsDefined() || !n.IsSequence() || n.size() == 0) {
+      throw ConfigError(where(n.IsDefined() ? n : root) + ": " + key +
+                        ": expected a non-empty list (allowed: " +
+                        (allowed.empty() ? std::string("values") : list(allowed)) + ")");
+    }
+    std::vector<std::string> out;
+    for (const YAML::Node& item : n) {
+      const std::string v = item.IsScalar() ? item.Scalar() : scalar_text(item);
+      if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+        throw ConfigError(where(item) + ": " + key + ": '" + v +
+                          "' is not a known value (allowed: " + list(allowed) + ")");
+      }
+      out.push_back(v);
+    }
+    return out;
+  };
+  SweepConfig c;
+  c.name = scalar("name") ? root["name"].Scalar() : fs::path(path).stem().string();
+  c.envs = names_of("envs", env::env_names());
+  std::vector<std::string> variants;
+  for (const auto& e : fs::directory_iterator(default_config_dir() + "/td3")) {
+    if (e.path().extension() == ".yaml") variants.push_back(e.path().stem().string());
+  }
+  std::sort(variants.begin(), variants.end());
+  c.variants = names_of("variants", variants);
+  for (const std::string& s : names_of("seeds", {})) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
+    if (s.empty() || *end != '\0' || s[0] == '-') {
+      throw ConfigError(where(root["seeds"]) + ": seeds: '" + s +
+                        "' is not a seed (allowed: integers 0 to 2^64-1)");
+    }
+    c.seeds.push_back(v);
+  }
+  const YAML::Node steps = root["steps"];
+  char* end = nullptr;
+  c.steps = scalar("steps") ? std::strtoll(steps.Scalar().c_str(), &end, 10) : 0;
+  if (!scalar("steps") || *end != '\0' || c.steps < 1) {
+    throw ConfigError(
+        where(steps.IsDefined() ? steps : root) + ": steps: " +
+        (steps.IsDefined() ? scalar_text(steps) : std::string("missing")) +
+        " (allowed: an integer >= 1)");
+  }
+  if (scalar("config")) {
+    c.config = (fs::path(path).parent_path() / root["config"].Scalar()).lexically_normal().string();
+  }
+  if (const YAML::Node set = root["set"]; set.IsDefined()) {
+    if (!set.IsMap()) {
+      throw ConfigError(where(set) +
+                        ": set: expected a map of KEY: VALUE (config keys for every run)");
+    }
+    for (const auto& entry : set) {
+      c.set.emplace_back(entry.first.Scalar(), YAML::Dump(entry.second));
+    }
+  }
+  c.out = scalar("out") ? root["out"].Scalar() : "runs/sweeps/" + c.name;
+  return c;
+}
+
+}  // namespace td3sim

@@ -103,6 +103,22 @@ struct Includes {
 Config load_config(const std::string& path, const std::vector<Override>& overrides = {},
                    const Includes& includes = {});
 
+// `td3sim sweep FILE`: variants × environments × seeds, each a `td3sim run` of `steps` steps
+// (configs/sweeps/*.yaml).
+struct SweepConfig {
+  std::string name;                   // the sweep's name
+  std::vector<std::string> envs;      // configs/envs/ names
+  std::vector<std::string> variants;  // configs/td3/ names
+  std::vector<uint64_t> seeds;
+  int64_t steps = 0;   // environment steps per run
+  std::string config;  // base run config; empty: the shipped default
+  std::vector<std::pair<std::string, std::string>> set;  // KEY=VALUE for every run (--set)
+  std::string out;  // where the runs go; empty: runs/sweeps/<name>
+};
+
+// Loads and checks a sweep file (ConfigError naming file:line, key, value and what is allowed).
+SweepConfig load_sweep(const std::string& path);
+
 // The effective, fully resolved config as YAML (written into every run directory); loading
 // it again gives the same Config.
 std::string to_yaml(const Config& config);

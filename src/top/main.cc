@@ -20,6 +20,7 @@
 #include "top/config.h"
 #include "top/rollout.h"
 #include "top/run_dir.h"
+#include "top/sweep.h"
 #include "top/train.h"
 
 namespace td3sim {
@@ -261,6 +262,22 @@ int run_gemm(const GemmOptions& g) {
   return r.cycles == cycles && exact ? 0 : 1;
 }
 
+int run_sweep_command(const std::string& file, int jobs) {
+  const SweepConfig sweep = load_sweep(file);
+  const int64_t runs =
+      static_cast<int64_t>(sweep.envs.size() * sweep.variants.size() * sweep.seeds.size());
+  spdlog::info("sweep {}: {} runs of {} steps, {} at a time, in {}", sweep.name, runs, sweep.steps,
+               jobs, sweep.out);
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const SweepResult r = run_sweep(sweep, jobs, self, g_stop);
+  std::printf("sweep %s: %d finished now, %d already done, %d stopped, %d failed; runs in %s\n",
+              sweep.name.c_str(), r.done, r.skipped, r.stopped, r.failed, sweep.out.c_str());
+  if (r.failed > 0) return 1;
+  return r.stopped > 0 || g_stop ? 130 : 0;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"td3sim: a cycle-approximate SystemC/TLM-2.0 simulator of the TD3lite accelerator"};
   app.require_subcommand(1);
@@ -363,6 +380,17 @@ int run(int argc, char** argv) {
   gemm_cmd->add_flag("--pe-level", gemm.pe_level,
                      "also run the clocked PE model on random BFP12 mantissas and check it");
 
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep",
+      "run every (env, variant, seed) of a sweep file (configs/sweeps/), N at a time; "
+      "rerun to resume");
+  std::string sweep_file;
+  int jobs = 1;
+  sweep_cmd->add_option("file", sweep_file, "sweep file (YAML)")->required();
+  sweep_cmd->add_option("-j,--jobs", jobs, "runs at a time")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -384,6 +412,7 @@ int run(int argc, char** argv) {
   if (run_cmd->parsed()) return run_learning(run_options, resume_dir, run_force);
   if (estimate_cmd->parsed()) return run_estimate(estimate_options, iterations, fill, as_json);
   if (gemm_cmd->parsed()) return run_gemm(gemm);
+  if (sweep_cmd->parsed()) return run_sweep_command(sweep_file, jobs);
   return run_rollout(rollout_options, force);
 }
 

@@ -111,6 +111,35 @@ TEST(Run, EveryVariantTrains) {
   EXPECT_EQ(weights.size(), static_cast<size_t>(variants)) << "variants must differ";
 }
 
+// A sweep runs every (env, variant, seed), skips what is done, and resumes what was cut short:
+// a budget raised after a first sweep gives the same runs as one straight sweep.
+TEST(Sweep, RunsSkipsAndResumesBitForBit) {
+  const fs::path root = fresh("sweep");
+  fs::create_directories(root);
+  auto sweep_file = [&](const std::string& name, int steps) {
+    const fs::path f = root / (name + ".yaml");
+    std::ofstream(f) << "name: " << name << "\nenvs: [hopper]\nvariants: [td3_ori, bfp12]\n"
+                     << "seeds: [3]\nsteps: " << steps << "\nout: " << (root / name).string()
+                     << "\nset:\n  td3.hidden: [16, 16]\n  td3.batch_size: 16\n"
+                     << "  td3.start_steps: 100\n  run.eval_every: 100\n"
+                     << "  run.eval_episodes: 1\n  run.progress_seconds: 0\n";
+    return f.string();
+  };
+  ASSERT_EQ(run("sweep " + sweep_file("straight", 300) + " --jobs 2"), 0);
+  ASSERT_EQ(run("sweep " + sweep_file("grown", 150) + " --jobs 2"), 0);
+  ASSERT_EQ(run("sweep " + sweep_file("grown", 300) + " --jobs 2"), 0);  // resumes both
+  for (const char* variant : {"td3_ori", "bfp12"}) {
+    const fs::path a = root / "straight" / "hopper" / variant / "seed3";
+    const fs::path b = root / "grown" / "hopper" / variant / "seed3";
+    EXPECT_EQ(nlohmann::json::parse(read(b / "summary.json"))["steps"], 300) << variant;
+    expect_same_results(a, b);
+  }
+  const auto before = fs::last_write_time(root / "straight/hopper/td3_ori/seed3/summary.json");
+  ASSERT_EQ(run("sweep " + sweep_file("straight", 300)), 0);  // nothing left to do
+  EXPECT_EQ(fs::last_write_time(root / "straight/hopper/td3_ori/seed3/summary.json"), before);
+  EXPECT_EQ(run("sweep /nonexistent/sweep.yaml"), 2);
+}
+
 TEST(Run, RefusesBadResumeDirectory) {
   EXPECT_EQ(run("run --resume /nonexistent/run"), 2);
 }

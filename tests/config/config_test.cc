@@ -66,6 +66,43 @@ TEST_F(ConfigTest, EveryShippedEnvConfigLoads) {
   }
 }
 
+TEST_F(ConfigTest, EveryShippedSweepLoads) {
+  int sweeps = 0;
+  for (const auto& e : std::filesystem::directory_iterator(default_config_dir() + "/sweeps")) {
+    const SweepConfig s = load_sweep(e.path().string());
+    EXPECT_EQ(s.envs.size(), 4u) << e.path();
+    EXPECT_GE(s.variants.size(), 7u) << e.path();
+    EXPECT_GE(s.steps, 30000) << e.path();
+    EXPECT_EQ(s.out, "runs/sweeps/" + s.name);
+    ++sweeps;
+  }
+  EXPECT_EQ(sweeps, 4);
+}
+
+TEST_F(ConfigTest, BadSweepFilesNameTheProblem) {
+  auto error_of_sweep = [&](const std::string& text) {
+    try {
+      load_sweep(write("sweep.yaml", text));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string base = "envs: [hopper]\nseeds: [0]\nsteps: 10\n";
+  EXPECT_NE(error_of_sweep(base + "variants: [td3_ori, bfp13]\n")
+                .find(":4: variants: 'bfp13' is not a known value (allowed: bfp10, bfp11"),
+            std::string::npos);
+  EXPECT_NE(error_of_sweep("envs: [hopper]\nvariants: [td3_ori]\nseeds: [0]\nsteps: -3\n")
+                .find("steps: '-3' (allowed: an integer >= 1)"),
+            std::string::npos);
+  EXPECT_NE(error_of_sweep(base + "variants: [td3_ori]\nsteps_per_run: 5\n")
+                .find("steps_per_run: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of_sweep("envs: []\nvariants: [td3_ori]\nseeds: [0]\nsteps: 1\n")
+                .find("envs: expected a non-empty list (allowed: hopper, half_cheetah"),
+            std::string::npos);
+}
+
 TEST_F(ConfigTest, ComposesEnvAndHwFilesRelativeToTheRunConfig) {
   const Config c =
       load_config(write("run.yaml", "env: envs/ant.yaml\nhw: hw/fast.yaml\nseed: 7\n"));

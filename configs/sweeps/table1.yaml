@@ -1,0 +1,17 @@
+# Table I at a reduced budget: number formats (fp32 and BFP with 24..10 mantissa bits, separate
+# critics) on the four robots. The paper's protocol is 10 runs of 5000 episodes
+# (table1_paper.yaml); this one is 2 seeds of 30k steps with 5k random start steps, which this
+# 2-core machine should finish in about an hour and a half with --jobs 2 (an estimate from the
+# golden agent's ~250 iterations/s at batch 256, not a measurement of this sweep). Runs use the
+# golden agent (run.model: functional): the SystemC model learns the same, bit for bit.
+#   td3sim sweep configs/sweeps/table1.yaml --jobs 2
+name: table1
+envs: [hopper, half_cheetah, walker2d, ant]
+variants: [td3_ori, bfp24, bfp20, bfp16, bfp12, bfp11, bfp10]
+seeds: [0, 1]
+steps: 30000
+set:
+  td3.start_steps: 5000
+  run.model: functional
+  run.eval_every: 5000
+  run.checkpoint_every: 10000

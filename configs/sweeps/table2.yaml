@@ -1,0 +1,15 @@
+# Table II at a reduced budget: BFP12 with the critic-sharing topologies, against TD3-ori and
+# TS1, on the four robots; 2 seeds of 30k steps with 5k random start steps (see table1.yaml for
+# the budget's reasoning; table2_paper.yaml has the paper's protocol).
+#   td3sim sweep configs/sweeps/table2.yaml --jobs 2
+name: table2
+envs: [hopper, half_cheetah, walker2d, ant]
+variants: [td3_ori, bfp12, ts1, bfp12_ts1, bfp12_ts2, bfp12_hs1_256, bfp12_hs1_300,
+           bfp12_hs2_256, bfp12_hs2_300]
+seeds: [0, 1]
+steps: 30000
+set:
+  td3.start_steps: 5000
+  run.model: functional
+  run.eval_every: 5000
+  run.checkpoint_every: 10000
