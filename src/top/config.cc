@@ -844,10 +844,9 @@ SweepConfig load_sweep(const std::string& path) {
   char* end = nullptr;
   c.steps = scalar("steps") ? std::strtoll(steps.Scalar().c_str(), &end, 10) : 0;
   if (!scalar("steps") || *end != '\0' || c.steps < 1) {
-    throw ConfigError(
-        where(steps.IsDefined() ? steps : root) + ": steps: " +
-        (steps.IsDefined() ? scalar_text(steps) : std::string("missing")) +
-        " (allowed: an integer >= 1)");
+    throw ConfigError(where(steps.IsDefined() ? steps : root) + ": steps: " +
+                      (steps.IsDefined() ? scalar_text(steps) : std::string("missing")) +
+                      " (allowed: an integer >= 1)");
   }
   if (scalar("config")) {
     c.config = (fs::path(path).parent_path() / root["config"].Scalar()).lexically_normal().string();

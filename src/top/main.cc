@@ -18,6 +18,7 @@
 #include "modules/systolic_array_core.h"
 #include "numerics/random.h"
 #include "top/config.h"
+#include "top/report.h"
 #include "top/rollout.h"
 #include "top/run_dir.h"
 #include "top/sweep.h"
@@ -278,6 +279,13 @@ int run_sweep_command(const std::string& file, int jobs) {
   return r.stopped > 0 || g_stop ? 130 : 0;
 }
 
+int run_report(const std::string& runs, const std::string& out, const std::string& paper) {
+  const ReportResult r = write_learning_report(runs, out, paper);
+  std::printf("report: %d runs under %s\n", r.runs, runs.c_str());
+  for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());
+  return 0;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"td3sim: a cycle-approximate SystemC/TLM-2.0 simulator of the TD3lite accelerator"};
   app.require_subcommand(1);
@@ -391,6 +399,14 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
 
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Tables I and II (learning performance) from the runs of sweeps, beside the paper");
+  std::string report_runs, report_out = "reports",
+                           report_paper = default_config_dir() + "/paper/tables.yaml";
+  report_cmd->add_option("runs", report_runs, "directory of runs (e.g. runs/sweeps)")->required();
+  report_cmd->add_option("-o,--out", report_out, "where the tables go")->capture_default_str();
+  report_cmd->add_option("--paper", report_paper, "the paper's values")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -413,6 +429,7 @@ int run(int argc, char** argv) {
   if (estimate_cmd->parsed()) return run_estimate(estimate_options, iterations, fill, as_json);
   if (gemm_cmd->parsed()) return run_gemm(gemm);
   if (sweep_cmd->parsed()) return run_sweep_command(sweep_file, jobs);
+  if (report_cmd->parsed()) return run_report(report_runs, report_out, report_paper);
   return run_rollout(rollout_options, force);
 }
 

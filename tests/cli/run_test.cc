@@ -140,6 +140,35 @@ TEST(Sweep, RunsSkipsAndResumesBitForBit) {
   EXPECT_EQ(run("sweep /nonexistent/sweep.yaml"), 2);
 }
 
+// The report: mean ± sample std over seeds, the change against TD3-ori, the paper beside; and
+// the transcribed paper values reproduce the paper's own "average loss" row of Table II.
+TEST(Report, TablesFromRunsBesideThePaper) {
+  const fs::path runs = fresh("report_runs"), out = fresh("report_out");
+  auto fake_run = [&](const std::string& variant, int seed, double performance) {
+    const fs::path dir = runs / "hopper" / variant / ("seed" + std::to_string(seed));
+    fs::create_directories(dir);
+    std::ofstream(dir / "summary.json")
+        << nlohmann::json{{"env", "hopper"}, {"learning_performance", performance}, {"steps", 300}};
+  };
+  fake_run("td3_ori", 0, 100);
+  fake_run("td3_ori", 1, 200);
+  fake_run("bfp12", 0, 120);
+  ASSERT_EQ(run("report " + runs.string() + " --out " + out.string()), 0);
+  const std::string t2 = read(out / "table2.md");
+  EXPECT_NE(t2.find("| hopper | td3sim | 150.0 ± 70.7 (2) | 120.0 ± 0.0 (1) (-20.0%) | – |"),
+            std::string::npos)
+      << t2;
+  EXPECT_NE(read(out / "table1.csv").find("table1,hopper,bfp12,td3sim,1,300,120,0,-20"),
+            std::string::npos);
+  // The paper's Table II: average loss -20%, -2.2%, -5.7%, -29.4%, -32.3%, -30.8%, -46.2%,
+  // -44.9% (BFP12 prints -20% for -20.3%).
+  EXPECT_NE(t2.find("| | paper |  | -20.3% | -2.2% | -5.7% | -29.4% | -32.3% | -30.8% | -46.2% | "
+                    "-44.9% |"),
+            std::string::npos)
+      << t2;
+  EXPECT_EQ(run("report /nonexistent/runs"), 2);
+}
+
 TEST(Run, RefusesBadResumeDirectory) {
   EXPECT_EQ(run("run --resume /nonexistent/run"), 2);
 }

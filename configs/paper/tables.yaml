@@ -1,0 +1,20 @@
+# The paper's learning-performance tables (td3lite.txt, Tables I and II): the max over
+# evaluations of the mean return, averaged over 10 runs of 5000 episodes. `td3sim report` shows
+# them beside td3sim's own runs. Keys are td3sim's variant names (configs/td3/); `columns` also
+# lists the paper's own platforms (cpu, gpu), which td3sim has no runs for.
+table1:
+  title: "Table I: learning performance by number format (separate critics)"
+  columns: [gpu, cpu, td3_ori, bfp24, bfp20, bfp16, bfp12, bfp11, bfp10]
+  paper:
+    hopper:       {gpu: 3416.23, cpu: 3376.46, td3_ori: 3479.66, bfp24: 3211.42, bfp20: 3187.25, bfp16: 2983.64, bfp12: 2818.35, bfp11: 2511.78, bfp10: 1433.81}
+    half_cheetah: {gpu: 8451.76, cpu: 8411.87, td3_ori: 8409.1, bfp24: 8172.82, bfp20: 8066.3, bfp16: 6817.67, bfp12: 6604.87, bfp11: 3194.12, bfp10: 2434.88}
+    walker2d:     {gpu: 4478.12, cpu: 4510.03, td3_ori: 4452.94, bfp24: 4312.44, bfp20: 4093.21, bfp16: 3771.18, bfp12: 3686.01, bfp11: 2732.36, bfp10: 2331.72}
+    ant:          {gpu: 5110.32, cpu: 5033.1, td3_ori: 5117.83, bfp24: 4998.14, bfp20: 4452.67, bfp16: 4112.13, bfp12: 3920.22, bfp11: 3192.75, bfp10: 2432.18}
+table2:
+  title: "Table II: learning performance by critic sharing (BFP12 unless named)"
+  columns: [td3_ori, bfp12, ts1, bfp12_ts1, bfp12_ts2, bfp12_hs1_256, bfp12_hs1_300, bfp12_hs2_256, bfp12_hs2_300]
+  paper:
+    hopper:       {td3_ori: 3479.66, bfp12: 2818.35, ts1: 3421.63, bfp12_ts1: 3271.72, bfp12_ts2: 2552.76, bfp12_hs1_256: 2387.1, bfp12_hs1_300: 2588.33, bfp12_hs2_256: 2132.44, bfp12_hs2_300: 2127.3}
+    half_cheetah: {td3_ori: 8409.1, bfp12: 6604.87, ts1: 8201.82, bfp12_ts1: 7996.51, bfp12_ts2: 6098.8, bfp12_hs1_256: 6551.28, bfp12_hs1_300: 6327.11, bfp12_hs2_256: 5187.56, bfp12_hs2_300: 4968.5}
+    walker2d:     {td3_ori: 4452.94, bfp12: 3686.01, ts1: 4348.08, bfp12_ts1: 4126.4, bfp12_ts2: 3211.72, bfp12_hs1_256: 2635.5, bfp12_hs1_300: 2643.97, bfp12_hs2_256: 2011.22, bfp12_hs2_300: 2264.2}
+    ant:          {td3_ori: 5117.83, bfp12: 3920.22, ts1: 5003.4, bfp12_ts1: 4874.53, bfp12_ts2: 3287.13, bfp12_hs1_256: 3337.41, bfp12_hs1_300: 3476.54, bfp12_hs2_256: 2412.34, bfp12_hs2_300: 2529.37}

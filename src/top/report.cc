@@ -1,0 +1,177 @@
+#include "top/report.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "env_bridge/environment.h"
+#include "top/config.h"
+#include "top/run_dir.h"
+
+namespace td3sim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Cell {
+  std::vector<double> values;  // one learning performance per seed
+  std::vector<std::string> seeds;
+  int64_t steps = 0;
+  double mean() const {
+    double s = 0;
+    for (double v : values) s += v;
+    return values.empty() ? NAN : s / values.size();
+  }
+  double std_dev() const {  // sample standard deviation (n − 1); 0 for one seed
+    if (values.size() < 2) return 0.0;
+    const double m = mean();
+    double s = 0;
+    for (double v : values) s += (v - m) * (v - m);
+    return std::sqrt(s / (values.size() - 1));
+  }
+};
+
+std::string number(double v, const char* format = "%.1f") {
+  if (!std::isfinite(v)) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+std::string change(double v, double base) {
+  if (!std::isfinite(v) || !std::isfinite(base) || base == 0) return "";
+  return " (" + number(100.0 * (v - base) / std::abs(base), "%+.1f") + "%)";
+}
+
+}  // namespace
+
+ReportResult write_learning_report(const std::string& runs_dir, const std::string& out_dir,
+                                   const std::string& paper_file) {
+  if (!fs::is_directory(runs_dir)) {
+    throw ConfigError("report: '" + runs_dir + "' is not a directory of runs");
+  }
+  // results[env][variant]
+  std::map<std::string, std::map<std::string, Cell>> results;
+  ReportResult out;
+  for (const auto& e : fs::recursive_directory_iterator(runs_dir)) {
+    if (e.path().filename() != "summary.json") continue;
+    const fs::path run = e.path().parent_path();
+    const std::string seed = run.filename().string();
+    const std::string variant = run.parent_path().filename().string();
+    const std::string env = run.parent_path().parent_path().filename().string();
+    if (seed.rfind("seed", 0) != 0) continue;  // not a sweep's layout
+    std::ifstream in(e.path());
+    nlohmann::json s;
+    try {
+      s = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      continue;  // a summary being written
+    }
+    if (s.value("env", "") != env || !s["learning_performance"].is_number()) continue;
+    Cell& c = results[env][variant];
+    c.values.push_back(s["learning_performance"].get<double>());
+    c.seeds.push_back(seed);
+    c.steps = std::max<int64_t>(c.steps, s.value("steps", int64_t{0}));
+    ++out.runs;
+  }
+
+  YAML::Node paper;
+  try {
+    paper = YAML::LoadFile(paper_file);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("report: " + paper_file + ": " + e.what());
+  }
+  fs::create_directories(out_dir);
+  for (const auto& table : paper) {
+    const std::string name = table.first.Scalar();
+    const YAML::Node t = table.second;
+    std::vector<std::string> columns;
+    for (const auto& c : t["columns"]) columns.push_back(c.Scalar());
+    auto paper_value = [&](const std::string& env, const std::string& variant) {
+      const YAML::Node v = t["paper"][env][variant];
+      return v.IsDefined() ? v.as<double>() : NAN;
+    };
+    std::string md = "# " + t["title"].Scalar() + "\n\n";
+    md +=
+        "Learning performance: the max over evaluations of the mean return (10 episodes), "
+        "mean ± sample std over seeds (number of seeds); in brackets the change against TD3-ori "
+        "of the same source. Paper: 10 runs of 5000 episodes.\n\n";
+    std::string csv = "table,env,variant,source,seeds,steps,mean,std,change_pct\n";
+    md += "| env | source |";
+    for (const std::string& c : columns) md += " " + c + " |";
+    md += "\n|---|---|";
+    for (size_t i = 0; i < columns.size(); ++i) md += "---|";
+    md += "\n";
+    std::map<std::string, std::vector<double>> td3sim_changes, paper_changes;
+    for (const std::string& env : env::env_names()) {
+      if (!t["paper"][env].IsDefined()) continue;
+      const auto& cells = results[env];
+      auto ours = [&](const std::string& v) {
+        const auto it = cells.find(v);
+        return it == cells.end() ? Cell{} : it->second;
+      };
+      const double our_base = ours("td3_ori").mean(), paper_base = paper_value(env, "td3_ori");
+      std::string row_ours = "| " + env + " | td3sim |", row_paper = "| | paper |";
+      for (const std::string& v : columns) {
+        const Cell c = ours(v);
+        const double m = c.mean(), p = paper_value(env, v);
+        row_ours += c.values.empty() ? " – |"
+                                     : " " + number(m) + " ± " + number(c.std_dev()) + " (" +
+                                           std::to_string(c.values.size()) + ")" +
+                                           (v == "td3_ori" ? "" : change(m, our_base)) + " |";
+        row_paper += " " + number(p, "%.2f") + (v == "td3_ori" ? "" : change(p, paper_base)) + " |";
+        if (v != "td3_ori" && std::isfinite(m) && std::isfinite(our_base)) {
+          td3sim_changes[v].push_back(100.0 * (m - our_base) / std::abs(our_base));
+        }
+        if (v != "td3_ori" && std::isfinite(p) && std::isfinite(paper_base)) {
+          paper_changes[v].push_back(100.0 * (p - paper_base) / std::abs(paper_base));
+        }
+        if (!c.values.empty()) {
+          csv += name + "," + env + "," + v + ",td3sim," + std::to_string(c.values.size()) + "," +
+                 std::to_string(c.steps) + "," + number(m, "%.6g") + "," +
+                 number(c.std_dev(), "%.6g") + "," +
+                 (v == "td3_ori" || !std::isfinite(our_base)
+                      ? std::string()
+                      : number(100.0 * (m - our_base) / std::abs(our_base), "%.4g")) +
+                 "\n";
+        }
+        if (std::isfinite(p)) {
+          csv +=
+              name + "," + env + "," + v + ",paper,10,," + number(p, "%.6g") + ",," +
+              (v == "td3_ori" ? std::string()
+                              : number(100.0 * (p - paper_base) / std::abs(paper_base), "%.4g")) +
+              "\n";
+        }
+      }
+      md += row_ours + "\n" + row_paper + "\n";
+    }
+    auto average = [](const std::vector<double>& v) {
+      if (v.empty()) return std::string("–");
+      double s = 0;
+      for (double x : v) s += x;
+      return number(s / v.size(), "%+.1f") + "%";
+    };
+    md += "| average change | td3sim |";
+    for (const std::string& v : columns)
+      md += " " + (v == "td3_ori" ? "" : average(td3sim_changes[v])) + " |";
+    md += "\n| | paper |";
+    for (const std::string& v : columns)
+      md += " " + (v == "td3_ori" ? "" : average(paper_changes[v])) + " |";
+    md += "\n\nRuns counted: " + std::to_string(out.runs) + " under `" + runs_dir + "`.\n";
+    const std::string md_path = (fs::path(out_dir) / (name + ".md")).string();
+    const std::string csv_path = (fs::path(out_dir) / (name + ".csv")).string();
+    write_file_atomic(md_path, md);
+    write_file_atomic(csv_path, csv);
+    out.written.push_back(md_path);
+    out.written.push_back(csv_path);
+  }
+  return out;
+}
+
+}  // namespace td3sim
