@@ -1,6 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Debian's interpreter, which sees Debian's numpy, torch and matplotlib (a pyenv python on PATH
+# does not).
+set(TD3SIM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, torch and matplotlib")
+
 # The main of test binaries that link SystemC (warnings fail the test).
 add_library(td3sim_systemc_test_main STATIC support/systemc_main.cc)
 target_link_libraries(td3sim_systemc_test_main PUBLIC GTest::gtest PkgConfig::SystemC

@@ -17,7 +17,7 @@ packages=(
 )
 for arg in "$@"; do
   case "$arg" in
-    --test) packages+=(python3 python3-numpy python3-torch) ;;
+    --test) packages+=(python3 python3-numpy python3-torch python3-matplotlib) ;;
     --report) packages+=(python3 python3-numpy python3-matplotlib) ;;
     --bench) packages+=(python3 python3-numpy python3-torch libopenblas0-openmp) ;;
     *) echo "setup.sh: unknown option '$arg' (allowed: --test, --report, --bench)" >&2; exit 2 ;;

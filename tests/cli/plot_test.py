@@ -1,0 +1,31 @@
+"""tools/plot_learning.py on fake sweep runs: one PNG and one SVG per environment, a clear error
+(exit 2) for a directory without runs."""
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+script = sys.argv[1]
+with tempfile.TemporaryDirectory() as tmp:
+    root = pathlib.Path(tmp)
+    for env in ("hopper", "ant"):
+        for variant in ("td3_ori", "bfp12_ts1"):
+            for seed in (0, 1):
+                d = root / "runs" / env / variant / f"seed{seed}"
+                d.mkdir(parents=True)
+                rows = "".join(f"{s},{s / 10 + seed},1,0,1,100\n" for s in range(0, 1001, 250))
+                (d / "eval.csv").write_text(
+                    "step,mean_return,std_return,min_return,max_return,mean_length\n" + rows)
+    out = root / "plots"
+    r = subprocess.run([sys.executable, script, str(root / "runs"), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for env in ("hopper", "ant"):
+        png = (out / f"learning_{env}.png").read_bytes()
+        assert png.startswith(b"\x89PNG") and len(png) > 5000, env
+        assert "<svg" in (out / f"learning_{env}.svg").read_text(), env
+    (root / "empty").mkdir()
+    r = subprocess.run([sys.executable, script, str(root / "empty")], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "no <env>/<variant>/seed<k>/eval.csv" in r.stderr, r.stderr
+print("plot_test: ok")

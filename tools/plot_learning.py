@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Learning curves from sweep runs (the paper's Fig. 6): one figure per environment, one line per
+variant (the mean over seeds of eval.csv's mean_return against the step) and a band from the
+lowest to the highest seed. Runs are found as a sweep lays them out: RUNS/<env>/<variant>/seed<k>/.
+
+    /usr/bin/python3 tools/plot_learning.py runs/sweeps/table2 --out reports
+    (python3-matplotlib: tools/setup.sh --report)
+
+Writes OUT/learning_<env>.png and .svg; prints each file. Exit 2 on bad input.
+"""
+import argparse
+import csv
+import pathlib
+import sys
+
+
+def read_curves(runs):
+    """{env: {variant: [(steps, returns) per seed]}} from every eval.csv in the sweep layout."""
+    curves = {}
+    for eval_csv in sorted(runs.glob("*/*/seed*/eval.csv")):
+        seed_dir = eval_csv.parent
+        variant, env = seed_dir.parent.name, seed_dir.parent.parent.name
+        steps, returns = [], []
+        with eval_csv.open() as f:
+            for row in csv.DictReader(f):
+                steps.append(int(row["step"]))
+                returns.append(float(row["mean_return"]))
+        if steps:
+            curves.setdefault(env, {}).setdefault(variant, []).append((steps, returns))
+    return curves
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=pathlib.Path, help="directory of sweep runs")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports"))
+    args = parser.parse_args()
+    if not args.runs.is_dir():
+        print(f"plot_learning: error: '{args.runs}' is not a directory of runs", file=sys.stderr)
+        return 2
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("plot_learning: error: python3-matplotlib is missing (tools/setup.sh --report)",
+              file=sys.stderr)
+        return 2
+    curves = read_curves(args.runs)
+    if not curves:
+        print(f"plot_learning: error: no <env>/<variant>/seed<k>/eval.csv under '{args.runs}'",
+              file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    for env, variants in sorted(curves.items()):
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for variant, seeds in sorted(variants.items()):
+            n = min(len(s) for s, _ in seeds)  # the steps every seed has reached
+            steps = seeds[0][0][:n]
+            per_step = list(zip(*[r[:n] for _, r in seeds]))
+            mean = [sum(v) / len(v) for v in per_step]
+            line, = ax.plot(steps, mean, label=f"{variant} ({len(seeds)})")
+            if len(seeds) > 1:
+                ax.fill_between(steps, [min(v) for v in per_step], [max(v) for v in per_step],
+                                color=line.get_color(), alpha=0.2, linewidth=0)
+        ax.set_title(f"{env}: evaluation return (mean over seeds, band: min to max)")
+        ax.set_xlabel("environment step")
+        ax.set_ylabel("mean return of the evaluation episodes")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+        fig.tight_layout()
+        for ext in ("png", "svg"):
+            path = args.out / f"learning_{env}.{ext}"
+            fig.savefig(path, dpi=120)
+            print(f"wrote {path}")
+        plt.close(fig)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
