@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "numerics/bfp.h"
@@ -47,6 +49,36 @@ TEST_P(PeLevel, MatchesTheClosedFormAndTheExactProduct) {
     EXPECT_EQ(r.cycles, ws_gemm_cycles(shape, s.m, s.k, s.n)) << double_buffer;
     EXPECT_EQ(r.macs, static_cast<uint64_t>(s.m * s.k * s.n));
     EXPECT_EQ(r.sums, exact) << double_buffer;
+  }
+}
+
+// P arrays: every array runs its share on the clocked model; the slowest decides.
+TEST(SystolicArray, SplitsOverSeveralArraysMatchThePeLevelModelOfTheirShares) {
+  numerics::Rng rng(5);
+  for (const auto& [m, k, n] : {std::array<int64_t, 3>{10, 9, 37}, {7, 20, 16}, {33, 5, 50}}) {
+    const numerics::IntMatrix a = random_ints(m, k, 2047, rng), b = random_ints(k, n, 2047, rng);
+    for (int p : {2, 3}) {
+      ArrayConfig config;
+      config.shape = {4, 4, false};
+      config.count = p;
+      config.split = Split::batch;
+      uint64_t slowest = 0;
+      for (int64_t r0 = 0; r0 < m; r0 += (m + p - 1) / p) {  // rows of A per array
+        const int64_t rows = std::min<int64_t>((m + p - 1) / p, m - r0);
+        slowest = std::max(slowest, pe_level_gemm(config.shape, a.middleRows(r0, rows), b).cycles);
+      }
+      EXPECT_EQ(gemm_cycles(config, m, k, n), slowest) << m << " " << k << " " << n << " P=" << p;
+      config.split = Split::output;
+      const int64_t folds = (n + 3) / 4, per_array = (folds + p - 1) / p;
+      slowest = 0;
+      for (int64_t f0 = 0; f0 < folds; f0 += per_array) {  // column folds per array
+        const int64_t cols = std::min(per_array * 4, n - f0 * 4);
+        slowest =
+            std::max(slowest, pe_level_gemm(config.shape, a, b.middleCols(f0 * 4, cols)).cycles);
+      }
+      // The closed form charges every array its full share of folds (the last may be narrower).
+      EXPECT_EQ(gemm_cycles(config, m, k, n), slowest) << m << " " << k << " " << n << " P=" << p;
+    }
   }
 }
 
