@@ -204,6 +204,8 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
                 r["seconds_per_iteration_by_phase"][name].get<double>() * 1e6,
                 total > 0 ? 100.0 * c / total : 0.0);
   }
+  std::printf("this CPU (the golden agent, one thread): %.1f FIPS; modelled speed-up %.2fx\n",
+              r["this_cpu"]["fips"].get<double>(), r["speedup_over_this_cpu"].get<double>());
   std::printf("array utilisation while busy %.1f%%\n",
               100.0 * r["array"]["utilisation_while_busy"].get<double>());
   const nlohmann::json& res = r["resources"];

@@ -490,15 +490,28 @@ json estimate(const Config& config, int64_t iterations, int64_t fill) {
   std::unique_ptr<env::Environment> env = env::Environment::make(c.env);
   td3::Agent agent(c.td3, env->spec().obs_dim, env->spec().act_dim, max_action(*env), c.seed);
   Td3liteTop top("td3lite", c, agent, trace_path(c, "estimate"));
+  double wall = 0;  // seconds of this machine running the full iterations after the fill
   top.run([&] {
     std::vector<float> obs = to_float(env->reset(c.seed));
+    std::chrono::steady_clock::time_point start;
     for (int64_t step = 0; step < fill + iterations; ++step) {
+      if (step == fill) start = std::chrono::steady_clock::now();
       Iteration it = full_iteration(*env, agent, &top, obs, step);
       obs = it.result.terminated || it.result.truncated ? to_float(env->reset())
                                                         : std::move(it.next_obs);
     }
+    wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   });
-  return top.report();
+  json r = top.report();
+  // The same full iterations as this CPU runs them (the golden agent's code, one thread, the
+  // MuJoCo steps included, the model's own overhead too: an upper bound on the CPU's time).
+  const double cpu_fips = wall > 0 ? static_cast<double>(iterations) / wall : 0.0;
+  r["this_cpu"] = {{"fips", cpu_fips},
+                   {"what",
+                    "td3sim's golden agent on the machine that ran the estimate, one "
+                    "thread, same config (wall clock)"}};
+  r["speedup_over_this_cpu"] = cpu_fips > 0 ? r["fips"].get<double>() / cpu_fips : 0.0;
+  return r;
 }
 
 }  // namespace td3sim

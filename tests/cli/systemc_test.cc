@@ -146,6 +146,10 @@ TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
   EXPECT_NEAR(r["seconds_per_iteration"].get<double>(), total / 160e6, 1e-15);
   EXPECT_NEAR(r["fips"].get<double>(), 160e6 / total, 1e-6);
   EXPECT_EQ(r["training_iterations"], 10);
+  // This machine's own speed on the same iterations (wall clock), and the modelled speed-up.
+  ASSERT_GT(r["this_cpu"]["fips"].get<double>(), 0.0);
+  EXPECT_NEAR(r["speedup_over_this_cpu"].get<double>(),
+              r["fips"].get<double>() / r["this_cpu"]["fips"].get<double>(), 1e-9);
   // Nothing the kernel's clock saw is left out of the phases.
   EXPECT_EQ(r["all_iterations"]["count"], 30);
   EXPECT_NEAR(r["kernel_seconds"].get<double>(), r["all_iterations"]["seconds"].get<double>(),
