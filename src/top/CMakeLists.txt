@@ -5,6 +5,7 @@ target_link_libraries(td3sim_npy PRIVATE td3sim_options)
 
 add_library(td3sim_top
   config.cc
+  dse.cc
   rollout.cc
   report.cc
   run_dir.cc

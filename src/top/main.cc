@@ -18,6 +18,7 @@
 #include "modules/systolic_array_core.h"
 #include "numerics/random.h"
 #include "top/config.h"
+#include "top/dse.h"
 #include "top/report.h"
 #include "top/rollout.h"
 #include "top/run_dir.h"
@@ -288,6 +289,13 @@ int run_report(const std::string& runs, const std::string& out, const std::strin
   return 0;
 }
 
+int run_dse_command(const std::string& file) {
+  const DseConfig dse = load_dse(file);
+  const std::string csv = run_dse(dse, fs::read_symlink("/proc/self/exe").string());
+  std::printf("wrote %s\n", csv.c_str());
+  return 0;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"td3sim: a cycle-approximate SystemC/TLM-2.0 simulator of the TD3lite accelerator"};
   app.require_subcommand(1);
@@ -409,6 +417,13 @@ int run(int argc, char** argv) {
   report_cmd->add_option("-o,--out", report_out, "where the tables go")->capture_default_str();
   report_cmd->add_option("--paper", report_paper, "the paper's values")->capture_default_str();
 
+  CLI::App* dse_cmd = app.add_subcommand(
+      "dse",
+      "design-space exploration: an estimate per grid point; FIPS, power, resources, "
+      "Pareto front to CSV");
+  std::string dse_file;
+  dse_cmd->add_option("file", dse_file, "DSE file (configs/sweeps/dse_*.yaml)")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -432,6 +447,7 @@ int run(int argc, char** argv) {
   if (gemm_cmd->parsed()) return run_gemm(gemm);
   if (sweep_cmd->parsed()) return run_sweep_command(sweep_file, jobs);
   if (report_cmd->parsed()) return run_report(report_runs, report_out, report_paper);
+  if (dse_cmd->parsed()) return run_dse_command(dse_file);
   return run_rollout(rollout_options, force);
 }
 

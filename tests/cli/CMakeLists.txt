@@ -2,7 +2,7 @@ td3sim_add_test(cli_test SOURCES cli_test.cc run_test.cc systemc_test.cc LIBS td
 target_compile_definitions(cli_test PRIVATE TD3SIM_BINARY="$<TARGET_FILE:td3sim>"
                                            TD3SIM_CONFIGS="${TD3SIM_CONFIG_DIR}")
 add_dependencies(cli_test td3sim)
-# Learning-curve plots (python3-matplotlib, installed by tools/setup.sh --test).
+# Learning-curve and DSE plots (python3-matplotlib, installed by tools/setup.sh --test).
 add_test(NAME Plot.LearningCurvesFromSweepRuns
          COMMAND ${TD3SIM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py
-                 ${PROJECT_SOURCE_DIR}/tools/plot_learning.py)
+                 ${PROJECT_SOURCE_DIR}/tools/plot_learning.py ${PROJECT_SOURCE_DIR}/tools/plot_dse.py)

@@ -1,11 +1,11 @@
 """tools/plot_learning.py on fake sweep runs: one PNG and one SVG per environment, a clear error
-(exit 2) for a directory without runs."""
+(exit 2) for a directory without runs; tools/plot_dse.py on a fake `td3sim dse` CSV."""
 import pathlib
 import subprocess
 import sys
 import tempfile
 
-script = sys.argv[1]
+script, dse_script = sys.argv[1], sys.argv[2]
 with tempfile.TemporaryDirectory() as tmp:
     root = pathlib.Path(tmp)
     for env in ("hopper", "ant"):
@@ -24,6 +24,17 @@ with tempfile.TemporaryDirectory() as tmp:
         png = (out / f"learning_{env}.png").read_bytes()
         assert png.startswith(b"\x89PNG") and len(png) > 5000, env
         assert "<svg" in (out / f"learning_{env}.svg").read_text(), env
+    dse = root / "dse.csv"
+    dse.write_text('"hw.array.count",fips,power_w,fips_per_w,ff,lut,bram36,dsp,fits,pareto_fips_dsp\n'
+                   "1,90,12,7.5,1e5,1e5,300,273,1,1\n2,150,12.2,12.3,2e5,2e5,300,529,1,1\n"
+                   "4,140,12.4,11.3,3e5,3e5,300,1041,0,0\n")
+    r = subprocess.run([sys.executable, dse_script, str(dse)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (root / "dse.png").read_bytes().startswith(b"\x89PNG")
+    r = subprocess.run([sys.executable, dse_script, str(root / "runs" / "hopper" / "td3_ori" /
+                                                        "seed0" / "eval.csv")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "is not `td3sim dse` output" in r.stderr, r.stderr
     (root / "empty").mkdir()
     r = subprocess.run([sys.executable, script, str(root / "empty")], capture_output=True,
                        text=True)

@@ -217,6 +217,45 @@ TEST(SystemC, PowerIsStaticPlusEnergyPerActionOverTimeAndResourcesSayWhatDoesNot
   EXPECT_EQ(res["over_capacity"], json::array({"dsp"}));
 }
 
+// Design-space exploration: one estimate per grid point, the Pareto front of FIPS against DSPs.
+TEST(SystemC, DseEstimatesEveryGridPointAndMarksTheParetoFront) {
+  const fs::path dir = fresh("dse");
+  fs::create_directories(dir);
+  std::ofstream(dir / "tiny.yaml")
+      << "name: tiny\nenv: hopper\nvariant: bfp12\niterations: 4\nout: " << dir.string()
+      << "\nset:\n  td3.hidden: [8, 8]\n  td3.batch_size: 8\n"
+      << "grid:\n  \"hw.array.rows,hw.array.cols\": [4, 8]\n  hw.array.count: [1, 2]\n";
+  int code = 0;
+  capture("dse " + (dir / "tiny.yaml").string(), &code);
+  ASSERT_EQ(code, 0);
+  std::istringstream csv(read(dir / "tiny.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "\"hw.array.rows,hw.array.cols\",\"hw.array.count\",fips,power_w,fips_per_w,"
+            "ff,lut,bram36,dsp,fits,pareto_fips_dsp");
+  std::vector<std::vector<double>> rows;
+  while (std::getline(csv, line)) {
+    std::istringstream cells(line);
+    std::vector<double> v;
+    for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
+    rows.push_back(v);
+  }
+  ASSERT_EQ(rows.size(), 4u);
+  // Columns: size, count, fips (2), ..., dsp (8), fits, pareto (10). DSPs grow with the PEs.
+  EXPECT_EQ(rows[0][0], 4);
+  EXPECT_EQ(rows[1][1], 2);
+  EXPECT_LT(rows[0][8], rows[3][8]);
+  for (const auto& p : rows) {
+    bool dominated = false;
+    for (const auto& q : rows) {
+      dominated |= q[2] >= p[2] && q[8] <= p[8] && (q[2] > p[2] || q[8] < p[8]);
+    }
+    EXPECT_EQ(p[10], dominated ? 0 : 1);
+  }
+  EXPECT_EQ(rows[0][10], 1) << "the fewest DSPs is always on the front";
+}
+
 // ---- bit identity with the golden agent -------------------------------------------------------
 
 std::string tiny_run(const fs::path& out, const std::string& model) {

@@ -1,6 +1,7 @@
 // Loading, composing, overriding and validating run configs; each kind of bad input gives one
 // line naming the source, key path, value and what is allowed.
 #include "top/config.h"
+#include "top/dse.h"
 
 #include <gtest/gtest.h>
 
@@ -69,6 +70,7 @@ TEST_F(ConfigTest, EveryShippedEnvConfigLoads) {
 TEST_F(ConfigTest, EveryShippedSweepLoads) {
   int sweeps = 0;
   for (const auto& e : std::filesystem::directory_iterator(default_config_dir() + "/sweeps")) {
+    if (e.path().filename().string().rfind("table", 0) != 0) continue;  // dse_*: load_dse
     const SweepConfig s = load_sweep(e.path().string());
     EXPECT_EQ(s.envs.size(), 4u) << e.path();
     EXPECT_GE(s.variants.size(), 7u) << e.path();
@@ -77,6 +79,20 @@ TEST_F(ConfigTest, EveryShippedSweepLoads) {
     ++sweeps;
   }
   EXPECT_EQ(sweeps, 4);
+}
+
+TEST_F(ConfigTest, EveryShippedDseLoads) {
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(default_config_dir() + "/sweeps")) {
+    if (e.path().filename().string().rfind("dse_", 0) != 0) continue;
+    const DseConfig d = load_dse(e.path().string());
+    EXPECT_EQ(d.grid.size(), 2u) << e.path();
+    EXPECT_EQ(d.name, e.path().stem().string());
+    ++files;
+  }
+  EXPECT_EQ(files, 3);
+  EXPECT_THROW(load_dse(write("dse.yaml", "grid: {hw.array.count: []}\n")), ConfigError);
+  EXPECT_THROW(load_dse(write("dse.yaml", "grids: {hw.array.count: [1]}\n")), ConfigError);
 }
 
 TEST_F(ConfigTest, BadSweepFilesNameTheProblem) {
