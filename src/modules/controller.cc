@@ -214,7 +214,6 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
     buffers_[1]->fill(c_bytes);
     if (transient_stage()) transient_ += c_bytes;
   }
-  ++op_count_;
   if (beside) {
     head_cycles_[g.head] += slowest;
   } else {
@@ -235,7 +234,6 @@ void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
       memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, f.elements * f.words_read * kWord);
   const uint64_t mem = read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
                                      f.elements * f.words_written * kWord, read);
-  ++op_count_;
   advance(std::max(unit, mem));
 }
 
@@ -260,7 +258,6 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
       weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
                             f.elements * f.words_written * kWord, weight_reads);
   if (optimizer) buffers_[2]->drain();
-  ++op_count_;
   advance(std::max({unit, grads, weights}));
 }
 
@@ -270,7 +267,6 @@ void Controller::noise(const td3::NoiseOp& n) {
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::noise;
   op.noise = n;
-  ++op_count_;
   advance(send(Unit::lfsr_noise));
 }
 
@@ -288,7 +284,6 @@ void Controller::sample(const td3::SampleOp& s) {
   const uint64_t write = memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, bytes);
   buffers_[1]->fill(bytes);
   if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(hbm_cycles), 0);
-  ++op_count_;
   advance(std::max(hbm_cycles, write));
 }
 

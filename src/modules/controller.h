@@ -124,7 +124,6 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   sc_core::sc_time request_start_;
   uint64_t request_cycles_ = 0, stage_start_ = 0;
   int current_stage_ = -1;
-  int64_t op_count_ = 0;
   int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
   bool parallel_heads_;
   std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork

@@ -55,7 +55,8 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
   } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
              trans.get_data_length() == transition_bytes()) {
     const int obs = replay_.obs_dim(), act = replay_.act_dim();
-    std::vector<float> t(static_cast<size_t>(transition_bytes() / 4));
+    std::vector<float>& t = transition_;
+    t.resize(static_cast<size_t>(transition_bytes() / 4));
     std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
     replay_.add(t.data(), t.data() + obs, t[obs + act], t.data() + obs + act + 1,
                 t[2 * obs + act + 1] != 0.0f);

@@ -14,6 +14,7 @@
 #include <tlm_utils/simple_target_socket.h>
 #include <cstdint>
 #include <systemc>
+#include <vector>
 
 #include "modules/clock.h"
 #include "modules/op_extension.h"
@@ -55,6 +56,7 @@ class HbmReplayBuffer : public sc_core::sc_module {
   ClockDomain clock_;
   td3::ReplayBuffer& replay_;
   UnitStats stats_;
+  std::vector<float> transition_;  // the packed transition being stored
 };
 
 }  // namespace td3sim::modules

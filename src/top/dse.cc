@@ -1,9 +1,9 @@
 #include "top/dse.h"
 
-#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -59,8 +59,12 @@ DseConfig load_dse(const std::string& path) {
   d.env = text("env", "hopper");
   d.variant = text("variant", "bfp12_ts1");
   d.out = text("out", "reports");
-  d.iterations = std::stoll(text("iterations", "20"));
-  if (d.iterations < 1) throw ConfigError(path + ": iterations: must be >= 1");
+  const std::string iterations = text("iterations", "20");
+  char* end = nullptr;
+  d.iterations = std::strtoll(iterations.c_str(), &end, 10);
+  if (*end != '\0' || d.iterations < 1) {
+    throw ConfigError(path + ": iterations: '" + iterations + "' (allowed: an integer >= 1)");
+  }
   if (const YAML::Node set = root["set"]; set.IsDefined() && set.IsMap()) {
     for (const auto& e : set) d.set.emplace_back(e.first.Scalar(), YAML::Dump(e.second));
   }

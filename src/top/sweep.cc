@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -67,9 +68,12 @@ pid_t launch(const std::string& binary, const std::vector<std::string>& args, co
   _exit(127);
 }
 
-// The step of the last progress line in a run's log ("step N/M ..."), or "".
+// The step of the last progress line in a run's log ("step N/M ..."), or "": read from its
+// last 4 KiB, so a long run's log costs the same each second.
 std::string progress_of(const fs::path& log) {
   std::ifstream in(log);
+  in.seekg(0, std::ios::end);
+  in.seekg(std::max<std::streamoff>(0, static_cast<std::streamoff>(in.tellg()) - 4096));
   std::string line, last;
   while (std::getline(in, line)) {
     const size_t at = line.rfind("step ");

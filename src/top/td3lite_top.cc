@@ -19,11 +19,18 @@ double IterationTime::seconds(double clock_mhz) const {
          static_cast<double>(host_ps + pcie_ps) * 1e-12;
 }
 
+std::vector<std::string> IterationTime::phase_names() {
+  std::vector<std::string> names = {"host", "pcie"};
+  for (int p = 0; p < td3::kPhaseCount; ++p) names.push_back(td3::phase_name(td3::Phase(p)));
+  return names;
+}
+
 std::vector<std::pair<std::string, double>> IterationTime::phase_cycles(double clock_mhz) const {
   auto cycles = [clock_mhz](uint64_t ps) { return static_cast<double>(ps) * clock_mhz / 1e6; };
-  std::vector<std::pair<std::string, double>> out = {{"host", cycles(host_ps)},
-                                                     {"pcie", cycles(pcie_ps)}};
-  for (int p = 0; p < td3::kPhaseCount; ++p) out.emplace_back(td3::phase_name(td3::Phase(p)), 0.0);
+  std::vector<std::pair<std::string, double>> out;
+  for (const std::string& name : phase_names()) out.emplace_back(name, 0.0);
+  out[0].second = cycles(host_ps);
+  out[1].second = cycles(pcie_ps);
   for (int s = 0; s < td3::kStageCount; ++s) {
     out[2 + static_cast<int>(td3::phase_of(td3::Stage(s)))].second +=
         static_cast<double>(stage_cycles[s]);
@@ -213,17 +220,20 @@ double Td3liteTop::fips() const {
   return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
 }
 
-std::vector<std::pair<std::string, modules::UnitStats*>> Td3liteTop::units() {
-  return {{"systolic_array", &array_.stats()},
-          {"fp_bfp_converter", &converter_.stats()},
-          {"loss_unit", &loss_unit_.stats()},
-          {"wuu", &wuu_.stats()},
-          {"lfsr_noise", &noise_.stats()},
-          {"hbm_replay_buffer", &hbm_.stats()},
-          {"weight_buffer", &weight_buffer_.stats()},
-          {"intermediate_buffer", &intermediate_buffer_.stats()},
-          {"gradient_buffer", &gradient_buffer_.stats()},
-          {"pcie_bridge", &pcie_.stats()}};
+template <class Top>
+auto Td3liteTop::units_of(Top& top) {
+  using Stats = decltype(&top.array_.stats());
+  return std::vector<std::pair<std::string, Stats>>{
+      {"systolic_array", &top.array_.stats()},
+      {"fp_bfp_converter", &top.converter_.stats()},
+      {"loss_unit", &top.loss_unit_.stats()},
+      {"wuu", &top.wuu_.stats()},
+      {"lfsr_noise", &top.noise_.stats()},
+      {"hbm_replay_buffer", &top.hbm_.stats()},
+      {"weight_buffer", &top.weight_buffer_.stats()},
+      {"intermediate_buffer", &top.intermediate_buffer_.stats()},
+      {"gradient_buffer", &top.gradient_buffer_.stats()},
+      {"pcie_bridge", &top.pcie_.stats()}};
 }
 
 json Td3liteTop::report() const {
@@ -258,8 +268,7 @@ json Td3liteTop::report() const {
   // Units: cumulative over the whole run (random start steps included); busy cycles of the
   // PCIe bridge are picoseconds.
   json units;
-  auto* self = const_cast<Td3liteTop*>(this);
-  for (const auto& [name, stats] : self->units()) {
+  for (const auto& [name, stats] : units_of(*this)) {
     json u;
     u["busy"] = stats->busy_cycles();
     u["busy_unit"] = name == "pcie_bridge" ? "ps" : "cycles";
@@ -396,8 +405,7 @@ json Td3liteTop::save() const {
   j["all_iterations"] = all_iterations_;
   j["host_ps"] = host_ps_;
   j["pcie_ps"] = pcie_.link_ps();
-  auto* self = const_cast<Td3liteTop*>(this);
-  for (const auto& [name, stats] : self->units()) {
+  for (const auto& [name, stats] : units_of(*this)) {
     j["units"][name] = {{"busy", stats->busy_cycles()}, {"actions", stats->actions()}};
   }
   return j;
@@ -415,7 +423,7 @@ void Td3liteTop::restore(const json& j) {
   all_iterations_ = j["all_iterations"];
   host_ps_ = j["host_ps"];
   pcie_.restore_link_ps(j["pcie_ps"]);
-  for (const auto& [name, stats] : units()) {
+  for (const auto& [name, stats] : units_of(*this)) {
     const json& u = j["units"][name];
     stats->restore(u["busy"], u["actions"].get<std::map<std::string, uint64_t>>());
   }

@@ -50,6 +50,7 @@ struct IterationTime {
   // Cycles by reporting phase: host, pcie, then td3::Phase (host and PCIe converted at the
   // accelerator clock, so every phase is in one unit).
   std::vector<std::pair<std::string, double>> phase_cycles(double clock_mhz) const;
+  static std::vector<std::string> phase_names();  // the order of phase_cycles
   IterationTime& operator+=(const IterationTime& o);
 };
 
@@ -93,7 +94,9 @@ class Td3liteTop : public sc_core::sc_module {
 
  private:
   void sync();
-  std::vector<std::pair<std::string, modules::UnitStats*>> units();
+  // Every unit's counters, by name: const for reports, mutable for restore().
+  template <class Top>
+  static auto units_of(Top& top);
 
   Config config_;
   td3::Agent& agent_;

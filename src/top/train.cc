@@ -95,7 +95,7 @@ std::string trace_path(const Config& c, const fs::path& run_dir) {
 
 std::string cycles_header() {
   std::string h = "step,total";
-  for (const auto& [name, cycles] : IterationTime{}.phase_cycles(160)) h += "," + name;
+  for (const std::string& name : IterationTime::phase_names()) h += "," + name;
   return h + "\n";
 }
 

@@ -39,6 +39,25 @@ fs::path fresh(const std::string& name) {
   return dir;
 }
 
+// A numeric CSV: its header line and its rows.
+struct Csv {
+  std::string header;
+  std::vector<std::vector<double>> rows;
+};
+
+Csv read_csv(const fs::path& p) {
+  std::istringstream in(read(p));
+  Csv csv;
+  std::getline(in, csv.header);
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream cells(line);
+    std::vector<double> v;
+    for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
+    csv.rows.push_back(v);
+  }
+  return csv;
+}
+
 // ---- the tiny system: a 4×4 array whose memories and converter never hold it up -------------
 
 const char* kTinyHardware =
@@ -228,19 +247,11 @@ TEST(SystemC, DseEstimatesEveryGridPointAndMarksTheParetoFront) {
   int code = 0;
   capture("dse " + (dir / "tiny.yaml").string(), &code);
   ASSERT_EQ(code, 0);
-  std::istringstream csv(read(dir / "tiny.csv"));
-  std::string line;
-  std::getline(csv, line);
-  EXPECT_EQ(line,
+  const Csv csv = read_csv(dir / "tiny.csv");
+  EXPECT_EQ(csv.header,
             "\"hw.array.rows,hw.array.cols\",\"hw.array.count\",fips,power_w,fips_per_w,"
             "ff,lut,bram36,dsp,fits,pareto_fips_dsp");
-  std::vector<std::vector<double>> rows;
-  while (std::getline(csv, line)) {
-    std::istringstream cells(line);
-    std::vector<double> v;
-    for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
+  const std::vector<std::vector<double>>& rows = csv.rows;
   ASSERT_EQ(rows.size(), 4u);
   // Columns: size, count, fips (2), ..., dsp (8), fits, pareto (10). DSPs grow with the PEs.
   EXPECT_EQ(rows[0][0], 4);
@@ -281,25 +292,17 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
   testing_support::expect_same_results(golden, model, /*same_model=*/false);
   EXPECT_TRUE(json::parse(read(model / "checkpoint" / "manifest.json")).contains("accelerator"));
   // One cycles.csv row per training iteration; each row's phases add up to its total.
-  std::istringstream csv(read(model / "cycles.csv"));
-  std::string line;
-  std::getline(csv, line);
-  EXPECT_EQ(line,
+  const Csv cycles = read_csv(model / "cycles.csv");
+  EXPECT_EQ(cycles.header,
             "step,total,host,pcie,decision,sample,forward,backward,loss,weight_update,"
             "target_sync");
-  int rows = 0;
-  while (std::getline(csv, line)) {
-    std::istringstream cells(line);
-    std::string cell;
-    std::vector<double> v;
-    while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
+  for (const std::vector<double>& v : cycles.rows) {
     ASSERT_EQ(v.size(), 11u);
     double sum = 0;
     for (size_t i = 2; i < v.size(); ++i) sum += v[i];
     EXPECT_NEAR(v[1], sum, 1e-6 * v[1]);
-    ++rows;
   }
-  EXPECT_EQ(rows, 2100);
+  EXPECT_EQ(cycles.rows.size(), 2100u);
 }
 
 // ---- the VCD trace ------------------------------------------------------------------------------
