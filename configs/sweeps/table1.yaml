@@ -10,6 +10,9 @@ envs: [hopper, half_cheetah, walker2d, ant]
 variants: [td3_ori, bfp24, bfp20, bfp16, bfp12, bfp11, bfp10]
 seeds: [0, 1]
 steps: 30000
+# Both reduced tables write to one directory, so the runs they share (td3_ori, bfp12 with the
+# same settings) are trained once and `td3sim report runs/sweeps/reduced` lays out both tables.
+out: runs/sweeps/reduced
 set:
   td3.start_steps: 5000
   run.model: functional

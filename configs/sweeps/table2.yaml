@@ -8,6 +8,9 @@ variants: [td3_ori, bfp12, ts1, bfp12_ts1, bfp12_ts2, bfp12_hs1_256, bfp12_hs1_3
            bfp12_hs2_256, bfp12_hs2_300]
 seeds: [0, 1]
 steps: 30000
+# Both reduced tables write to one directory, so the runs they share (td3_ori, bfp12 with the
+# same settings) are trained once and `td3sim report runs/sweeps/reduced` lays out both tables.
+out: runs/sweeps/reduced
 set:
   td3.start_steps: 5000
   run.model: functional

@@ -10,15 +10,15 @@ namespace td3sim::modules {
 BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
                        const ClockDomain& clock)
     : sc_module(name), config_(config), clock_(clock) {
-  if (config.capacity_kib < 1 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
+  if (config.capacity_kib < 0 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
     throw std::invalid_argument(std::string(basename()) +
-                                ": capacity_kib, word_bits and ports >= 1, latency >= 0");
+                                ": capacity_kib >= 0, word_bits and ports >= 1, latency >= 0");
   }
   socket.register_b_transport(this, &BramBuffer::b_transport);
 }
 
 void BramBuffer::reserve(const std::string& region, int64_t bytes) {
-  if (reserved_ + bytes > capacity_bytes()) {
+  if (!sized_to_peak() && reserved_ + bytes > capacity_bytes()) {
     throw std::invalid_argument(
         std::string(basename()) + ": region '" + region + "' of " + std::to_string(bytes) +
         " bytes does not fit (" + std::to_string(capacity_bytes() - reserved_) + " of " +
@@ -31,7 +31,7 @@ void BramBuffer::reserve(const std::string& region, int64_t bytes) {
 void BramBuffer::fill(int64_t bytes) {
   dynamic_ += bytes;
   peak_ = std::max(peak_, occupancy_bytes());
-  if (!warned_ && occupancy_bytes() > capacity_bytes()) {
+  if (!warned_ && !sized_to_peak() && occupancy_bytes() > capacity_bytes()) {
     warned_ = true;
     SC_REPORT_WARNING(name(),
                       ("holds " + std::to_string(occupancy_bytes()) + " bytes, more than its " +
@@ -46,10 +46,26 @@ uint64_t BramBuffer::cycles(int64_t bytes) const {
   return static_cast<uint64_t>(config_.latency + ceil_div(words, config_.ports));
 }
 
-int64_t BramBuffer::bram36() const {
+// Blocks of `block_bits` bits arranged `width` bits wide and `block_bits / width` deep.
+int64_t BramBuffer::blocks(int width, int64_t block_bits) const {
   const int64_t banks = ceil_div(config_.ports, 2);
   const int64_t depth = ceil_div(ceil_div(capacity_bytes() * 8, config_.word_bits), banks);
-  return banks * ceil_div(config_.word_bits, 36) * ceil_div(depth, 1024);
+  if (config_.stored_as == StoredAs::pe_format) {
+    return banks * ceil_div(depth * config_.value_bits, block_bits);
+  }
+  return banks * ceil_div(config_.word_bits, width) * ceil_div(depth, block_bits / width);
+}
+
+int64_t BramBuffer::bram36() const {
+  return config_.memory == Memory::bram ? blocks(36, 36 * 1024) : 0;
+}
+
+int64_t BramBuffer::uram288() const {
+  return config_.memory == Memory::uram ? blocks(72, 72 * 4096) : 0;
+}
+
+Resources BramBuffer::resources() const {
+  return {0, 0, static_cast<double>(bram36()), 0, static_cast<double>(uram288())};
 }
 
 void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {

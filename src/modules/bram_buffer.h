@@ -18,11 +18,22 @@
 
 namespace td3sim::modules {
 
+// How the buffer stores its words: word: one port word per BRAM row (1024 × 36 bits per
+// block); pe_format: the values in the PEs' number format (BFP: m+1 bits each, the shared
+// exponents are negligible), packed densely into the blocks' 36 Kib.
+enum class StoredAs { word, pe_format };
+// What the buffer is built of: BRAM36 (1024 × 36 bits, two ports) or URAM288 (4096 × 72 bits,
+// two ports).
+enum class Memory { bram, uram };
+
 struct BramConfig {
-  int64_t capacity_kib = 2048;  // usable capacity in KiB
+  int64_t capacity_kib = 2048;  // usable capacity in KiB, of port words (0: sized to the peak)
   int word_bits = 32;           // width of one port
   int ports = 16;               // words per cycle over all ports (banks × 2 ports per BRAM36)
   int latency = 2;              // read latency in cycles
+  StoredAs stored_as = StoredAs::word;
+  Memory memory = Memory::bram;
+  int value_bits = 32;  // pe_format: bits per stored value (set from the PE format)
 };
 
 class BramBuffer : public sc_core::sc_module {
@@ -34,7 +45,9 @@ class BramBuffer : public sc_core::sc_module {
   // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
   void reserve(const std::string& region, int64_t bytes);
   uint64_t cycles(int64_t bytes) const;
-  int64_t capacity_bytes() const { return config_.capacity_kib * 1024; }
+  // capacity_kib 0: the buffer is as large as the peak occupancy the run has reached so far.
+  bool sized_to_peak() const { return config_.capacity_kib == 0; }
+  int64_t capacity_bytes() const { return sized_to_peak() ? peak_ : config_.capacity_kib * 1024; }
   int64_t reserved_bytes() const { return reserved_; }
   // The dynamic part of the occupancy (the intermediate results of one iteration). The first
   // time it exceeds the capacity, a warning names the buffer (the run goes on; the peak is
@@ -45,9 +58,13 @@ class BramBuffer : public sc_core::sc_module {
   int64_t occupancy_bytes() const { return reserved_ + dynamic_; }
   int64_t peak_bytes() const { return peak_; }
   // BRAM36 blocks: ceil(ports / 2) banks (a BRAM36 has two ports), each ceil(word_bits / 36)
-  // wide and ceil(bank depth / 1024) deep (1024 × 36 bits per block).
+  // wide and ceil(bank depth / 1024) deep (1024 × 36 bits per block); stored as pe_format,
+  // ceil(bank depth · value_bits / 36864) blocks per bank.
   int64_t bram36() const;
-  Resources resources() const { return {0, 0, static_cast<double>(bram36()), 0}; }
+  // The same blocks counted as URAM288 when the buffer is built of UltraRAM.
+  int64_t uram288() const;
+  int64_t blocks(int width, int64_t block_bits) const;
+  Resources resources() const;
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
   const BramConfig& config() const { return config_; }

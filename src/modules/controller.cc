@@ -132,8 +132,9 @@ void Controller::advance(uint64_t cycles) {
 }
 
 bool Controller::transient_stage() const {
-  // What BP needs stays until the iteration ends: the batch and the main networks' FW
-  // activations. Target networks' activations and BP's deltas are gone once their stage ends.
+  // What BP needs stays until its BP has run: the batch and the actor step's activations until
+  // the iteration ends, the critic step's FW activations until critic_bp ends (close_stage).
+  // Target networks' activations and BP's deltas are gone once their stage ends.
   switch (static_cast<Stage>(current_stage_)) {
     case Stage::decision:
     case Stage::target_actor_fw:
@@ -156,6 +157,10 @@ void Controller::close_stage() {
   join_heads();
   buffers_[1]->release(transient_);
   transient_ = 0;
+  if (current_stage_ == static_cast<int>(Stage::critic_bp)) {
+    buffers_[1]->release(critic_fw_);
+    critic_fw_ = 0;
+  }
   if (current_stage_ >= 0) stage_cycles_[current_stage_] += request_cycles_ - stage_start_;
   current_stage_ = -1;
   stage_start_ = request_cycles_;
@@ -213,6 +218,7 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
         std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes, at)});
     buffers_[1]->fill(c_bytes);
     if (transient_stage()) transient_ += c_bytes;
+    if (current_stage_ == static_cast<int>(Stage::critic_fw)) critic_fw_ += c_bytes;
   }
   if (beside) {
     head_cycles_[g.head] += slowest;
@@ -311,6 +317,7 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
     std::memcpy(data, a.data(), act_bytes);
     close_stage();
     buffers_[1]->drain();
+    critic_fw_ = 0;
   } else if (address == kTransition && trans.is_write()) {
     stage(Stage::store);
     if (tracer_) tracer_->value(kTraceHbmBytes, now(), length);
@@ -336,6 +343,7 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
     agent_.set_executor(nullptr);
     close_stage();
     buffers_[1]->drain();
+    critic_fw_ = 0;
     advance(0);
   } else {
     trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);

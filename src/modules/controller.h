@@ -125,6 +125,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t request_cycles_ = 0, stage_start_ = 0;
   int current_stage_ = -1;
   int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
+  int64_t critic_fw_ = 0;  // the critics' FW activations: dead once critic_bp has used them
   bool parallel_heads_;
   std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork
 };

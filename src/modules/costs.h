@@ -11,12 +11,12 @@ namespace td3sim::modules {
 
 // FPGA resources of one module or of the whole design.
 struct Resources {
-  double ff = 0, lut = 0, bram36 = 0, dsp = 0;
+  double ff = 0, lut = 0, bram36 = 0, dsp = 0, uram = 0;  // uram: URAM288 blocks
   Resources& operator+=(const Resources& o) {
-    ff += o.ff, lut += o.lut, bram36 += o.bram36, dsp += o.dsp;
+    ff += o.ff, lut += o.lut, bram36 += o.bram36, dsp += o.dsp, uram += o.uram;
     return *this;
   }
-  Resources operator*(double k) const { return {ff * k, lut * k, bram36 * k, dsp * k}; }
+  Resources operator*(double k) const { return {ff * k, lut * k, bram36 * k, dsp * k, uram * k}; }
 };
 
 // What one instance of an operator or unit costs.
@@ -26,11 +26,13 @@ struct ResourceCosts {
   Resources fp32_multiplier{200, 100, 0, 3};  // single-precision multiply, full DSP use
   Resources fp32_adder{350, 250, 0, 2};       // single-precision add, full DSP use
   Resources fp32_special{800, 900, 0, 0};     // divide or square root, LUT-based
-  double pe_ff_per_bit = 3;             // a BFP PE's FFs per mantissa bit (weight, input, pipeline)
-  double pe_ff_base = 50;               // and per PE (partial sum beyond the DSP, control)
-  double pe_lut_per_bit = 6;            // a BFP PE's LUTs per mantissa bit (operand muxing, sign)
-  double pe_lut_base = 30;              // and per PE
-  double fp32_pe_ff = 96;               // an fp32 PE's registers besides its operators
+  double pe_ff_per_bit = 3;   // a BFP PE's FFs per mantissa bit (weight, input, pipeline)
+  double pe_ff_base = 50;     // and per PE (partial sum beyond the DSP, control)
+  double pe_lut_per_bit = 6;  // a BFP PE's LUTs per mantissa bit (operand muxing, sign)
+  double pe_lut_base = 30;    // and per PE
+  double fp32_pe_ff = 96;     // an fp32 PE's registers besides its operators
+  double fabric_multiplier_lut_per_bit2 = 1.0;  // a multiplier in LUTs: LUTs per bit-product
+  double fabric_multiplier_ff_per_bit2 = 0.5;   // and its pipeline FFs per bit-product
   double converter_ff_per_lane = 70;    // fp32 → BFP per element per cycle: exponent compare,
   double converter_lut_per_lane = 120;  // barrel shift, rounding
   double noise_ff_per_word = 20;        // one 16-bit LFSR and its output register
@@ -43,7 +45,7 @@ struct ResourceCosts {
 // The FPGA the design must fit (the Alveo U50's XCU50).
 struct DeviceConfig {
   std::string name = "Alveo U50";
-  Resources capacity{1743360, 871680, 1344, 5952};  // FF, LUT, BRAM36, DSP
+  Resources capacity{1743360, 871680, 1344, 5952, 640};  // FF, LUT, BRAM36, DSP, URAM288
 };
 
 // Energy per action, in picojoules, and the static power.

@@ -27,23 +27,34 @@ int64_t SystolicArray::pe_count() const {
 }
 
 Resources SystolicArray::resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const {
-  Resources one;
+  Resources one;  // a PE whose multiplier is on DSP48E2s
   int weight_bits = 32;
+  double multiplier_dsp = 0;
   if (pe.kind == numerics::Kind::fp32) {
     one = c.fp32_multiplier;
     one += c.fp32_adder;
     one.ff += c.fp32_pe_ff;
+    multiplier_dsp = c.fp32_multiplier.dsp;
   } else {
     const int bits = pe.mantissa_bits + 1;  // sign and magnitude
     const int wide = std::max(c.dsp_a_bits, c.dsp_b_bits),
               narrow = std::min(c.dsp_a_bits, c.dsp_b_bits);
-    one.dsp = std::ceil(double(bits) / wide) * std::ceil(double(bits) / narrow);
+    one.dsp = multiplier_dsp = std::ceil(double(bits) / wide) * std::ceil(double(bits) / narrow);
     one.ff = c.pe_ff_per_bit * pe.mantissa_bits + c.pe_ff_base;
     one.lut = c.pe_lut_per_bit * pe.mantissa_bits + c.pe_lut_base;
     weight_bits = bits;
   }
   if (config_.shape.double_buffer) one.ff += weight_bits;
-  return one * static_cast<double>(pe_count());
+  // The same PE with its multiplier in fabric: LUTs and FFs per bit-product instead of DSPs.
+  const double products = pe_area(pe, 0);
+  Resources fabric = one;
+  fabric.dsp -= multiplier_dsp;
+  fabric.lut += c.fabric_multiplier_lut_per_bit2 * products;
+  fabric.ff += c.fabric_multiplier_ff_per_bit2 * products;
+  const double on_dsp = std::round(config_.dsp_share * static_cast<double>(pe_count()));
+  Resources total = one * on_dsp;
+  total += fabric * (static_cast<double>(pe_count()) - on_dsp);
+  return total;
 }
 
 void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {

@@ -30,6 +30,8 @@ class SystolicArray : public sc_core::sc_module {
   // P·R·C PEs for operands of format `pe` (the widest the GEMMs use): a BFP PE multiplies
   // (m+1)-bit signed mantissas on ceil((m+1)/27)·ceil((m+1)/18) DSP48E2s (one up to m = 17);
   // an fp32 PE is an fp32 multiplier and adder. Double buffering adds a shadow weight register.
+  // A share 1 − dsp_share of the PEs builds its multiplier in fabric instead: no DSPs, and
+  // LUTs and FFs per bit-product of the multiplier (pe_area without the fp32 adder).
   Resources resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const;
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }

@@ -1,5 +1,7 @@
 #include "modules/systolic_array_core.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -12,7 +14,11 @@ uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n
     throw std::invalid_argument("ws_gemm_cycles: array and GEMM sizes must be positive");
   }
   if (m == 0 || k == 0 || n == 0) return 0;
-  const int64_t folds = ceil_div(k, array.rows) * ceil_div(n, array.cols);
+  return fold_cycles(array, m, ceil_div(k, array.rows) * ceil_div(n, array.cols));
+}
+
+uint64_t fold_cycles(const ArrayShape& array, int64_t m, int64_t folds) {
+  if (m <= 0 || folds <= 0) return 0;
   const int64_t stream = m + array.rows + array.cols - 2;
   if (array.double_buffer) return static_cast<uint64_t>(array.rows + folds * stream);
   return static_cast<uint64_t>(folds * (array.rows + stream));
@@ -25,10 +31,28 @@ uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n,
     if (p < 2) throw std::invalid_argument("gemm_cycles: a heads split needs at least 2 arrays");
     if (head >= 0) p = head == 0 ? p / 2 : p - p / 2;
   }
+  if (config.split == Split::tiles) {
+    // Every weight tile (K fold × N fold) is dealt out; each array streams all M rows.
+    const int64_t folds = ceil_div(k, config.shape.rows) * ceil_div(n, config.shape.cols);
+    if (m == 0 || folds == 0) return 0;
+    return fold_cycles(config.shape, m, ceil_div(folds, p));
+  }
   if (config.split != Split::output) return ws_gemm_cycles(config.shape, ceil_div(m, p), k, n);
   // Output split: the column folds are dealt out to the arrays, each streaming all M rows.
   const int64_t col_folds = ceil_div(n, config.shape.cols);
   return ws_gemm_cycles(config.shape, m, k, ceil_div(col_folds, p) * config.shape.cols);
+}
+
+double pe_area(const numerics::NumberFormat& pe, double fp32_adder_area) {
+  if (pe.kind == numerics::Kind::fp32) return 24.0 * 24.0 + fp32_adder_area;
+  const double bits = pe.mantissa_bits + 1;
+  return bits * bits;
+}
+
+int arrays_for_budget(const ArrayConfig& config, const numerics::NumberFormat& pe) {
+  const double per_array =
+      double(config.shape.rows) * config.shape.cols * pe_area(pe, config.fp32_adder_area);
+  return std::max(1, static_cast<int>(std::lround(config.multiplier_budget / per_array)));
 }
 
 PeLevelResult pe_level_gemm(const ArrayShape& array, const numerics::IntMatrix& a,

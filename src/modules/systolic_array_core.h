@@ -13,11 +13,15 @@
 //    first R cycles of the current fold's stream, so only the first fold pays its R load cycles:
 //    R + ceil(K/R)·ceil(N/C)·(M + R + C − 2);
 //  - P arrays: a batch split gives each array ceil(M/P) rows of A (all arrays at once, the
-//    slowest decides); an output split deals the ceil(N/C) column folds out to the arrays.
+//    slowest decides); an output split deals the ceil(N/C) column folds out to the arrays; a
+//    tiles split deals all ceil(K/R)·ceil(N/C) weight tiles out, every array streaming all M rows
+//    through each of its tiles, and the partial sums of one output block's K folds are added as
+//    they leave the arrays (an adder per output column, pipelined, not timed).
 // Not modelled here: stalls on memory (the systolic_array module adds those).
 
 #include <cstdint>
 
+#include "numerics/format.h"
 #include "numerics/matrix.h"
 
 namespace td3sim::modules {
@@ -29,21 +33,35 @@ struct ArrayShape {
 };
 
 // How P arrays share the work: batch: every GEMM on all arrays, rows of A dealt out; output:
-// every GEMM on all arrays, column folds dealt out; heads: the twin critics' own layers run side
-// by side, Q1's on one half of the arrays and Q2's on the other (batch split within a half),
-// everything else on all arrays (batch split).
-enum class Split { batch, output, heads };
+// every GEMM on all arrays, column folds dealt out; tiles: every GEMM on all arrays, weight tiles
+// (K fold × N fold) dealt out, partial sums added on the way out; heads: the twin critics' own
+// layers run side by side, Q1's on one half of the arrays and Q2's on the other (batch split within
+// a half), everything else on all arrays (batch split).
+enum class Split { batch, output, tiles, heads };
 
 // The systolic_array module's parameters.
 struct ArrayConfig {
-  ArrayShape shape;            // one array
-  int count = 1;               // P: identical arrays working on one GEMM at a time
-  Split split = Split::batch;  // batch: rows of A; output: column folds; heads: see Split
-  bool pe_level = false;       // testbenches: GEMMs with explicit operands on the clocked PE model
+  ArrayShape shape;              // one array
+  int count = 1;                 // P: identical arrays working on one GEMM at a time (0: sized by
+                                 // multiplier_budget, see arrays_for_budget)
+  Split split = Split::batch;    // batch: rows of A; output: column folds; heads: see Split
+  double multiplier_budget = 0;  // bit-products of PE multipliers the arrays may take (count 0)
+  double fp32_adder_area = 0;    // an fp32 PE's adder, in the same bit-product units
+  double dsp_share = 1.0;  // share of PEs whose multiplier is on DSP48E2s; the rest are fabric
+  bool pe_level = false;   // testbenches: GEMMs with explicit operands on the clocked PE model
 };
+
+// A PE's multiplier area in bit-products: (m+1)² for a BFP PE (signed m-bit mantissas); an
+// fp32 PE's 24 × 24 significand product plus `fp32_adder_area` for its adder.
+double pe_area(const numerics::NumberFormat& pe, double fp32_adder_area);
+// The array count a multiplier budget buys for PEs of format `pe`: the nearest whole number of
+// R×C arrays to budget / (R·C·pe_area), at least 1. Narrower mantissas buy more arrays.
+int arrays_for_budget(const ArrayConfig& config, const numerics::NumberFormat& pe);
 
 // Cycles of one (M×K)·(K×N) GEMM on one array (closed forms above).
 uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n);
+// Cycles of `folds` weight tiles on one array, each streaming M rows (the closed forms above).
+uint64_t fold_cycles(const ArrayShape& array, int64_t m, int64_t folds);
 // The same on the config's P arrays; `head`: the critic head the GEMM belongs to, or -1.
 uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n, int head = -1);
 

@@ -30,6 +30,15 @@ struct NumericsConfig {
   numerics::NumberFormat backward;  // deltas × weightsᵀ (BP)
   numerics::NumberFormat gradient;  // inputsᵀ × deltas (weight gradients)
   int accumulator_bits = 0;         // 0: exact integer accumulation; 2..64: saturating
+  // The format the PEs must take: fp32 if any GEMM is fp32, else the widest BFP mantissa.
+  numerics::NumberFormat widest() const {
+    numerics::NumberFormat w = forward;
+    for (const numerics::NumberFormat* f : {&forward, &backward, &gradient}) {
+      if (f->kind == numerics::Kind::fp32) return *f;
+      if (f->mantissa_bits > w.mantissa_bits) w = *f;
+    }
+    return w;
+  }
   numerics::GemmFormats gemm_formats() const {
     return {numerics::same_format(forward, accumulator_bits),
             numerics::same_format(backward, accumulator_bits),

@@ -129,8 +129,12 @@ TD3SIM_ENUM_NAMES(td3::TargetUpdate, {"soft", td3::TargetUpdate::soft},
                   {"hard", td3::TargetUpdate::hard})
 TD3SIM_ENUM_NAMES(td3::RngKind, {"lfsr16", td3::RngKind::lfsr16},
                   {"software", td3::RngKind::software})
+TD3SIM_ENUM_NAMES(modules::StoredAs, {"word", modules::StoredAs::word},
+                  {"pe_format", modules::StoredAs::pe_format})
+TD3SIM_ENUM_NAMES(modules::Memory, {"bram", modules::Memory::bram}, {"uram", modules::Memory::uram})
 TD3SIM_ENUM_NAMES(modules::Split, {"batch", modules::Split::batch},
-                  {"output", modules::Split::output}, {"heads", modules::Split::heads})
+                  {"output", modules::Split::output}, {"tiles", modules::Split::tiles},
+                  {"heads", modules::Split::heads})
 #undef TD3SIM_ENUM_NAMES
 
 template <class E>
@@ -376,8 +380,11 @@ void visit(V& v, modules::ArrayConfig& c) {
   v.field("rows", c.shape.rows, Range{1, 4096});
   v.field("cols", c.shape.cols, Range{1, 4096});
   v.field("double_buffer", c.shape.double_buffer);
-  v.field("count", c.count, Range{1, 65536});
+  v.field("count", c.count, Range{0, 65536});
   v.field("split", c.split);
+  v.field("multiplier_budget", c.multiplier_budget, Range{0, 1e12});
+  v.field("fp32_adder_area", c.fp32_adder_area, Range{0, 1e9});
+  v.field("dsp_share", c.dsp_share, Range{0, 1});
 }
 
 template <class V>
@@ -388,8 +395,10 @@ void visit(V& v, modules::ConverterConfig& c) {
 
 template <class V>
 void visit(V& v, modules::BramConfig& c) {
-  v.field("capacity_kib", c.capacity_kib, Range{1, 1e9});
+  v.field("capacity_kib", c.capacity_kib, Range{0, 1e9});
   v.field("word_bits", c.word_bits, Range{1, 4096});
+  v.field("stored_as", c.stored_as);
+  v.field("memory", c.memory);
   v.field("ports", c.ports, Range{1, 65536});
   v.field("latency", c.latency, Range{0, 1e6});
 }
@@ -442,6 +451,7 @@ void visit(V& v, modules::Resources& c) {
   v.field("lut", c.lut, Range{0, 1e9});
   v.field("bram36", c.bram36, Range{0, 1e9});
   v.field("dsp", c.dsp, Range{0, 1e9});
+  v.field("uram", c.uram, Range{0, 1e9});
 }
 
 template <class V>
@@ -456,6 +466,8 @@ void visit(V& v, modules::ResourceCosts& c) {
   v.field("pe_lut_per_bit", c.pe_lut_per_bit, Range{0, 1e6});
   v.field("pe_lut_base", c.pe_lut_base, Range{0, 1e6});
   v.field("fp32_pe_ff", c.fp32_pe_ff, Range{0, 1e6});
+  v.field("fabric_multiplier_lut_per_bit2", c.fabric_multiplier_lut_per_bit2, Range{0, 1e6});
+  v.field("fabric_multiplier_ff_per_bit2", c.fabric_multiplier_ff_per_bit2, Range{0, 1e6});
   v.field("converter_ff_per_lane", c.converter_ff_per_lane, Range{0, 1e6});
   v.field("converter_lut_per_lane", c.converter_lut_per_lane, Range{0, 1e6});
   v.field("noise_ff_per_word", c.noise_ff_per_word, Range{0, 1e6});
@@ -686,6 +698,11 @@ void check_relations(const Config& c, const YAML::Node& root, const Origins& ori
                                     std::to_string(t.critic.shared_width) +
                                     " (allowed: 1 to shared_width)");
   }
+  if (c.hw.array.count == 0) {
+    refuse("hw.array.count",
+           "0 (sized by the budget) needs hw.array.multiplier_budget > 0 "
+           "(allowed: a count >= 1, or 0 with a budget)");
+  }
   if (c.hw.array.split == modules::Split::heads && c.hw.array.count < 2) {
     refuse("hw.array.split",
            "heads needs hw.array.count >= 2, one half of the arrays per critic "
@@ -698,9 +715,26 @@ void check_relations(const Config& c, const YAML::Node& root, const Origins& ori
   }
 }
 
-// `key: file.yaml`, or `key: {include: file.yaml, other keys...}` whose keys win: replaces
-// parent[key] by the file's map (paths relative to `dir`; `replacement`, if set, instead of the
-// named file). Returns the file loaded, or "" when the section names none.
+// Writes `over` onto `base`: maps merge key by key, anything else replaces.
+void merge_into(YAML::Node base, const YAML::Node& over, Origins& origins, const std::string& path,
+                const std::string& file) {
+  for (const auto& entry : over) {
+    const std::string name = entry.first.Scalar();
+    if (name == "include") continue;
+    const std::string key_path = path + "." + name;
+    if (entry.second.IsMap() && base[name].IsMap()) {
+      merge_into(base[name], entry.second, origins, key_path, file);
+    } else {
+      base[name] = entry.second;
+      origins.set(key_path, file, true);
+    }
+  }
+}
+
+// `key: file.yaml`, or `key: {include: file.yaml, other keys...}` whose keys win (maps merge
+// key by key): replaces parent[key] by the file's map (paths relative to `dir`; `replacement`,
+// if set, instead of the named file). The included file may itself start from another with
+// `include:`. Returns the file loaded, or "" when the section names none.
 std::string include_section(YAML::Node& parent, const char* key, const fs::path& dir,
                             const std::string& parent_file, const std::string& replacement,
                             Origins& origins, const std::string& path_of_key) {
@@ -716,14 +750,20 @@ std::string include_section(YAML::Node& parent, const char* key, const fs::path&
   const std::string wanted_by = origins.of(path_of_key, include) + " (" + path_of_key + ")";
   YAML::Node loaded = load_file(file, wanted_by);
   origins.set(path_of_key, file, true);
-  if (section.IsMap()) {
-    for (const auto& entry : section) {
-      const std::string name = entry.first.Scalar();
-      if (name == "include") continue;
-      loaded[name] = entry.second;
-      origins.set(path_of_key + "." + name, parent_file, true);
-    }
+  // A file that starts from another: its own keys win over the one it includes.
+  for (int depth = 0; loaded.IsMap() && loaded["include"].IsDefined(); ++depth) {
+    if (depth == 16) throw ConfigError(file + ": include: more than 16 levels (a cycle?)");
+    const YAML::Node inner = loaded["include"];
+    if (!inner.IsScalar()) throw ConfigError(file + ": include: must name a file");
+    const std::string base_file =
+        (fs::path(file).parent_path() / inner.Scalar()).lexically_normal().string();
+    YAML::Node base = load_file(base_file, file + " (include)");
+    origins.set(path_of_key, base_file, true);
+    merge_into(base, loaded, origins, path_of_key, file);
+    loaded = base;
+    file = base_file;
   }
+  if (section.IsMap()) merge_into(loaded, section, origins, path_of_key, parent_file);
   parent[key] = loaded;
   return file;
 }
@@ -764,6 +804,16 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
   Reader reader(root, "", origins);
   visit(reader, config);
   reader.finish();
+  // The array count a multiplier budget buys, and the stored value width, follow the numerics.
+  const numerics::NumberFormat pe = config.td3.numerics.widest();
+  modules::ArrayConfig& array = config.hw.array;
+  if (array.count == 0 && array.multiplier_budget > 0) {
+    array.count = modules::arrays_for_budget(array, pe);
+  }
+  for (modules::BramConfig* b :
+       {&config.hw.weight_buffer, &config.hw.intermediate_buffer, &config.hw.gradient_buffer}) {
+    b->value_bits = pe.kind == numerics::Kind::fp32 ? 32 : pe.mantissa_bits + 1;
+  }
   check_relations(config, root, origins);
 
   // Fill the defaults that depend on other keys, so the written config is fully resolved.

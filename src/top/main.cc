@@ -35,6 +35,7 @@ struct ConfigOptions {
   std::string config_path = default_config_path();
   std::string env;
   std::string variant;
+  std::string hw;
   std::vector<std::string> sets;
   std::vector<Override> overrides;  // options that stand for config keys, in command-line order
 
@@ -46,6 +47,8 @@ struct ConfigOptions {
                    "walker2d, ant, inverted_pendulum)");
     cmd.add_option("--variant", variant,
                    "agent variant, read from configs/td3/NAME.yaml (td3_ori, bfp12_ts1, ...)");
+    cmd.add_option("--hw", hw,
+                   "accelerator, read from configs/hw/NAME.yaml (default, u50/td3lite, ...)");
     cmd.add_option("--set", sets, "override any config key: --set env.max_episode_steps=200")
         ->type_name("KEY=VALUE");
   }
@@ -87,6 +90,13 @@ struct ConfigOptions {
                           ": no such variant (allowed: " + join(available("td3")) + ")");
       }
     }
+    if (!hw.empty()) {
+      includes.hw = shipped("hw", hw);
+      if (!fs::exists(includes.hw)) {
+        throw ConfigError("--hw " + hw +
+                          ": no such accelerator config (allowed: " + join(available("hw")) + ")");
+      }
+    }
     return load_config(config_path, all, includes);
   }
 
@@ -104,8 +114,12 @@ struct ConfigOptions {
   }
   static std::vector<std::string> available(const std::string& folder) {
     std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(default_config_dir() + "/" + folder)) {
-      if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+    const fs::path root = default_config_dir() + "/" + folder;
+    for (const auto& e : fs::recursive_directory_iterator(root)) {
+      const fs::path rel = fs::relative(e.path(), root);
+      if (e.path().extension() == ".yaml" && *rel.begin() != "costs") {
+        names.push_back(fs::path(rel).replace_extension().string());
+      }
     }
     std::sort(names.begin(), names.end());
     return names;
@@ -211,7 +225,7 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
               100.0 * r["array"]["utilisation_while_busy"].get<double>());
   const nlohmann::json& res = r["resources"];
   std::printf("resources on %s:", res["device"].get<std::string>().c_str());
-  for (const char* k : {"ff", "lut", "bram36", "dsp"}) {
+  for (const char* k : {"ff", "lut", "bram36", "dsp", "uram"}) {
     std::printf("  %s %.0f (%.1f%%)", k, res["total"][k].get<double>(),
                 100.0 * res["utilisation"][k].get<double>());
   }
@@ -235,7 +249,9 @@ int run_gemm(const GemmOptions& g) {
   modules::ArrayConfig a;
   a.shape = {g.rows, g.cols, g.double_buffer};
   a.count = g.count;
-  a.split = g.split == "output" ? modules::Split::output : modules::Split::batch;
+  a.split = g.split == "output"  ? modules::Split::output
+            : g.split == "tiles" ? modules::Split::tiles
+                                 : modules::Split::batch;
   const uint64_t cycles = modules::gemm_cycles(a, g.m, g.k, g.n);
   const double pes = static_cast<double>(g.count) * g.rows * g.cols;
   const double macs = static_cast<double>(g.m) * g.k * g.n;
@@ -380,7 +396,7 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, 65536))
       ->capture_default_str();
   gemm_cmd->add_option("--split", gemm.split, "how P arrays share the GEMM")
-      ->check(CLI::IsMember({"batch", "output"}))  // heads: a property of whole iterations
+      ->check(CLI::IsMember({"batch", "output", "tiles"}))  // heads: a property of whole iterations
       ->capture_default_str();
   gemm_cmd->add_option("--m", gemm.m, "M: rows of A (the batch)")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))

@@ -289,7 +289,8 @@ json Td3liteTop::report() const {
     buffers[b->basename()] = {{"capacity_bytes", b->capacity_bytes()},
                               {"reserved_bytes", b->reserved_bytes()},
                               {"peak_bytes", b->peak_bytes()},
-                              {"bram36", b->bram36()}};
+                              {"bram36", b->bram36()},
+                              {"uram288", b->uram288()}};
   }
   r["buffers"] = buffers;
   r["hbm"] = {{"storage_bytes", hbm_.storage_bytes()}, {"occupancy_bytes", hbm_.occupancy_bytes()}};
@@ -299,13 +300,7 @@ json Td3liteTop::report() const {
 }
 
 numerics::NumberFormat Td3liteTop::pe_format() const {
-  const td3::NumericsConfig& n = config_.td3.numerics;
-  numerics::NumberFormat widest = n.forward;
-  for (const numerics::NumberFormat* f : {&n.forward, &n.backward, &n.gradient}) {
-    if (f->kind == numerics::Kind::fp32) return *f;
-    if (f->mantissa_bits > widest.mantissa_bits) widest = *f;
-  }
-  return widest;
+  return config_.td3.numerics.widest();
 }
 
 json Td3liteTop::resources() const {
@@ -324,7 +319,8 @@ json Td3liteTop::resources() const {
       {"shell", c.shell},
   };
   auto as_json = [](const modules::Resources& r) {
-    return json{{"ff", r.ff}, {"lut", r.lut}, {"bram36", r.bram36}, {"dsp", r.dsp}};
+    return json{
+        {"ff", r.ff}, {"lut", r.lut}, {"bram36", r.bram36}, {"dsp", r.dsp}, {"uram", r.uram}};
   };
   json units;
   modules::Resources total;
@@ -337,7 +333,8 @@ json Td3liteTop::resources() const {
   const std::pair<const char*, double> use[] = {{"ff", total.ff / cap.ff},
                                                 {"lut", total.lut / cap.lut},
                                                 {"bram36", total.bram36 / cap.bram36},
-                                                {"dsp", total.dsp / cap.dsp}};
+                                                {"dsp", total.dsp / cap.dsp},
+                                                {"uram", cap.uram > 0 ? total.uram / cap.uram : 0}};
   json utilisation;
   for (const auto& [name, u] : use) {
     utilisation[name] = u;

@@ -227,11 +227,11 @@ TEST(SystemC, PowerIsStaticPlusEnergyPerActionOverTimeAndResourcesSayWhatDoesNot
               1e-12);
   EXPECT_NEAR(p["fips_per_w"].get<double>(), r["fips"].get<double>() / p["total_w"].get<double>(),
               1e-9);
-  // 16 BFP12 PEs take one DSP48E2 each; the fp32 units 3 per multiplier and 2 per adder: the
-  // loss unit 5, the WUU 8; the shell 4. Against a 10-DSP device that does not fit.
+  // 16 BFP12 PEs take one DSP48E2 each; the fp32 units 2 per multiplier and 1 per adder: the
+  // loss unit 3, the WUU 5; the shell 4. Against a 10-DSP device that does not fit.
   const json& res = r["resources"];
   EXPECT_EQ(res["units"]["systolic_array"]["dsp"].get<double>(), 16.0);
-  EXPECT_EQ(res["total"]["dsp"].get<double>(), 16.0 + 5 + 8 + 4);
+  EXPECT_EQ(res["total"]["dsp"].get<double>(), 16.0 + 3 + 5 + 4);
   EXPECT_FALSE(res["fits"].get<bool>());
   EXPECT_EQ(res["over_capacity"], json::array({"dsp"}));
 }

@@ -75,7 +75,9 @@ TEST_F(ConfigTest, EveryShippedSweepLoads) {
     EXPECT_EQ(s.envs.size(), 4u) << e.path();
     EXPECT_GE(s.variants.size(), 7u) << e.path();
     EXPECT_GE(s.steps, 30000) << e.path();
-    EXPECT_EQ(s.out, "runs/sweeps/" + s.name);
+    // The reduced tables share one directory (their common runs train once).
+    const bool paper = e.path().stem().string().find("_paper") != std::string::npos;
+    EXPECT_EQ(s.out, paper ? "runs/sweeps/" + s.name : std::string("runs/sweeps/reduced"));
     ++sweeps;
   }
   EXPECT_EQ(sweeps, 4);

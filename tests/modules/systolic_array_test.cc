@@ -82,6 +82,38 @@ TEST(SystolicArray, SplitsOverSeveralArraysMatchThePeLevelModelOfTheirShares) {
   }
 }
 
+// Tiles split: the weight tiles are dealt out in fold order, ceil(tiles/P) per array. An array's
+// share of f tiles takes as long as the clocked model of an f-fold GEMM, and the partial sums of
+// all tiles, added on the way out, give the exact product.
+TEST(SystolicArray, TilesSplitMatchesThePeLevelModelAndSumsToTheProduct) {
+  numerics::Rng rng(6);
+  for (const auto& [m, k, n] : {std::array<int64_t, 3>{10, 9, 37}, {7, 20, 16}, {33, 17, 5}}) {
+    const numerics::IntMatrix a = random_ints(m, k, 2047, rng), b = random_ints(k, n, 2047, rng);
+    for (bool double_buffer : {false, true}) {
+      for (int p : {2, 3, 5}) {
+        ArrayConfig config;
+        config.shape = {4, 4, double_buffer};
+        config.count = p;
+        config.split = Split::tiles;
+        const int64_t k_folds = (k + 3) / 4, n_folds = (n + 3) / 4;
+        const int64_t per_array = (k_folds * n_folds + p - 1) / p;
+        IntSums sum = IntSums::Zero(m, n);
+        for (int64_t t = 0; t < k_folds * n_folds; ++t) {
+          const int64_t k0 = t / n_folds * 4, n0 = t % n_folds * 4;
+          const int64_t kk = std::min<int64_t>(4, k - k0), nn = std::min<int64_t>(4, n - n0);
+          sum.middleCols(n0, nn) +=
+              pe_level_gemm(config.shape, a.middleCols(k0, kk), b.block(k0, n0, kk, nn)).sums;
+        }
+        EXPECT_EQ(sum, (a.cast<int64_t>() * b.cast<int64_t>()).eval());
+        const numerics::IntMatrix share = random_ints(m, per_array * 4, 2047, rng);
+        const numerics::IntMatrix tile_b = random_ints(per_array * 4, 4, 2047, rng);
+        EXPECT_EQ(gemm_cycles(config, m, k, n), pe_level_gemm(config.shape, share, tile_b).cycles)
+            << m << " " << k << " " << n << " P=" << p << " db=" << double_buffer;
+      }
+    }
+  }
+}
+
 TEST(SystolicArray, DoubleBufferingHidesAllButTheFirstWeightLoad) {
   const ArrayShape shape{16, 16, true};
   // 256 folds of 302 streaming cycles, plus 16 cycles for the first tile's weights.

@@ -2,9 +2,9 @@
 # actions; power = static_w + sum(energy x actions) / simulated time (docs/costs.md). STATUS:
 # every value is an uncalibrated order-of-magnitude assumption for a 16 nm FPGA with HBM2 until
 # the calibrated U50 configs fit them against the paper's Table III.
-static_w: 12.0                 # static and clock-tree power of the card
+static_w: 24.3                 # FITTED (Table III): static and clock-tree power of the card
 fp32_mac_pj: 18.0              # one fp32 multiply-accumulate in a PE
-bfp_mac_pj_per_bit2: 0.06      # a BFP MAC, per (mantissa bits + 1)^2 of its multiplier
+bfp_mac_pj_per_bit2: 0.02      # a BFP MAC, per (mantissa bits + 1)^2 of its multiplier
 bfp_mac_pj_base: 0.8           # a BFP MAC, per MAC (accumulate, registers)
 fp32_multiply_pj: 6.0          # loss unit and WUU operators
 fp32_add_pj: 4.0

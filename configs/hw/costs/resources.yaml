@@ -5,18 +5,20 @@
 # assumption until the calibrated U50 configs fit them against the paper's Table IV.
 dsp_a_bits: 27                 # DSP48E2 multiplier: signed 27 x 18 (UG579)
 dsp_b_bits: 18
-fp32_multiplier: {ff: 200, lut: 100, bram36: 0, dsp: 3}   # single precision, full DSP use
-fp32_adder: {ff: 350, lut: 250, bram36: 0, dsp: 2}        # single precision, full DSP use
-fp32_special: {ff: 800, lut: 900, bram36: 0, dsp: 0}      # divide or square root, LUT-based
+fp32_multiplier: {ff: 120, lut: 100, bram36: 0, dsp: 2}   # FITTED ff; dsp: 24x24 significands
+fp32_adder: {ff: 180, lut: 350, bram36: 0, dsp: 1}        # FITTED ff, lut, dsp
+fp32_special: {ff: 400, lut: 500, bram36: 0, dsp: 0}      # FITTED: divide or square root, LUTs
 pe_ff_per_bit: 3               # BFP PE: FFs per mantissa bit (weight, input, pipeline)
 pe_ff_base: 50                 # BFP PE: FFs per PE (partial sum, control)
 pe_lut_per_bit: 6              # BFP PE: LUTs per mantissa bit
 pe_lut_base: 30                # BFP PE: LUTs per PE
-fp32_pe_ff: 96                 # fp32 PE: registers besides its multiplier and adder
+fp32_pe_ff: 30                 # FITTED: fp32 PE registers besides its multiplier and adder
+fabric_multiplier_lut_per_bit2: 0.6  # a multiplier in LUTs: LUTs per bit-product (13x13: 101)
+fabric_multiplier_ff_per_bit2: 0.3   # and its pipeline registers
 converter_ff_per_lane: 70      # fp32 -> BFP, per element per cycle
 converter_lut_per_lane: 120
 noise_ff_per_word: 20          # per LFSR word per cycle
 noise_lut_per_word: 10
 controller_ff: 6000            # schedule state machine, address generators
 controller_lut: 9000
-shell: {ff: 120000, lut: 90000, bram36: 160, dsp: 4}      # PCIe/XDMA, HBM controllers, clocks
+shell: {ff: 120000, lut: 150000, bram36: 240, dsp: 4}     # FITTED lut, bram36: PCIe/XDMA, HBM, clocks

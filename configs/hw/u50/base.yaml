@@ -1,0 +1,73 @@
+# The calibrated Alveo U50 accelerator that the five configs beside it start from (td3_ori,
+# ts1, bfp24, bfp12, td3lite). It reproduces the paper's Tables III and IV within 10% where
+# docs/calibration.md says so; that file gives every fitted value, the reading of the
+# architecture it stands for, and the cells it does not reach. Read with the variant it was
+# calibrated for:  td3sim estimate --env hopper --hw u50/td3lite --variant bfp12_ts1
+clock_mhz: 160                # accelerator clock
+array:                        # systolic_array
+  rows: 16                    # R: PEs along the reduction (weight rows)
+  cols: 16                    # C: PEs along the outputs (weight columns)
+  double_buffer: true         # shadow weight registers (next tile loads while one streams)
+  count: 0                    # P: arrays working on one GEMM together; 0: multiplier_budget
+                              # buys them (round(budget / (R·C·pe_area)), docs/calibration.md)
+  multiplier_budget: 1120000   # FITTED: bit-products of PE multipliers (BFP: (m+1)² per PE)
+  fp32_adder_area: 518         # FITTED: an fp32 PE's adder, in bit-products (beside 24 × 24)
+  dsp_share: 1.0               # share of PEs with DSP48E2 multipliers; the rest in fabric
+  split: tiles                # batch: rows of A per array; output: column folds per array;
+                              # tiles: weight tiles dealt out, partial sums added on the way out;
+                              # heads: the two critic heads side by side (count >= 2)
+converter:                    # fp_bfp_converter
+  elements_per_cycle: 512     # values converted per cycle
+  latency: 4                  # pipeline cycles
+weight_buffer:                # bram_buffer: weights, target weights, optimizer state
+  capacity_kib: 0
+  memory: uram                # UltraRAM (Table IV does not count it)
+  word_bits: 32
+  ports: 256                  # words per cycle
+  latency: 2
+intermediate_buffer:          # bram_buffer: batch, activations, deltas
+  capacity_kib: 0                # 0: sized to the peak the run reaches
+  stored_as: pe_format        # BFP variants keep mantissas: m+1 bits per value, packed
+  word_bits: 32
+  ports: 192
+  latency: 2
+gradient_buffer:              # bram_buffer: weight gradients until the update
+  capacity_kib: 0
+  memory: uram
+  word_bits: 32
+  ports: 64
+  latency: 2
+hbm:                          # hbm_replay_buffer
+  channels: 32                # the U50's HBM2 pseudo-channels
+  bytes_per_cycle: 32         # per channel (a 256-bit AXI port at the kernel clock)
+  latency: 64                 # cycles to the first data
+  capacity_gib: 8
+loss_unit:                    # fp_unit: the loss (one multiplier, one adder)
+  multipliers: 1
+  adders: 1
+  special_units: 1
+  lanes: 16
+  latency: 12
+wuu:                          # fp_unit: RMSprop and the target update (two multipliers, one adder)
+  multipliers: 2
+  adders: 1
+  special_units: 1            # divide / square root
+  lanes: 128
+  latency: 12
+noise:                        # lfsr_noise
+  words_per_cycle: 16         # LFSR words per cycle
+  words_per_index: 2          # a batch index takes two 16-bit words
+  words_per_normal: 12        # the Irwin-Hall Gaussian sums 12 words
+pcie:                         # pcie_bridge (the U50: Gen3 ×16)
+  generation: 3
+  lanes: 16
+  efficiency: 0.85            # payload share of the line rate (TLP/DLLP overheads)
+  latency_ns: 1000            # L0 per transfer (descriptor, doorbell, completion)
+host:
+  step_time: config           # config: env.host_step_us per step; measured: the live wall time
+quantum_cycles: 100000        # the host's TLM quantum
+resources: {include: ../costs/resources.yaml}  # resource cost table (docs/costs.md)
+energy: {include: ../costs/energy.yaml}        # energy per action (docs/costs.md)
+device:                       # the FPGA the design must fit
+  name: Alveo U50
+  capacity: {ff: 1743360, lut: 871680, bram36: 1344, dsp: 5952}
