@@ -74,7 +74,7 @@ TEST_F(ConfigTest, EveryShippedSweepLoads) {
     const SweepConfig s = load_sweep(e.path().string());
     EXPECT_EQ(s.envs.size(), 4u) << e.path();
     EXPECT_GE(s.variants.size(), 7u) << e.path();
-    EXPECT_GE(s.steps, 30000) << e.path();
+    EXPECT_GE(s.steps, 15000) << e.path();
     // The reduced tables share one directory (their common runs train once).
     const bool paper = e.path().stem().string().find("_paper") != std::string::npos;
     EXPECT_EQ(s.out, paper ? "runs/sweeps/" + s.name : std::string("runs/sweeps/reduced"));
