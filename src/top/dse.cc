@@ -48,16 +48,18 @@ DseConfig load_dse(const std::string& path) {
   };
   for (const auto& entry : root) {
     const std::string k = entry.first.Scalar();
-    if (k != "name" && k != "env" && k != "variant" && k != "iterations" && k != "set" &&
-        k != "grid" && k != "out") {
+    if (k != "name" && k != "env" && k != "variant" && k != "hw" && k != "iterations" &&
+        k != "set" && k != "grid" && k != "out") {
       throw ConfigError(path + ":" + std::to_string(entry.first.Mark().line + 1) + ": " + k +
-                        ": unknown key (allowed: name, env, variant, iterations, set, grid, out)");
+                        ": unknown key (allowed: name, env, variant, hw, iterations, set, grid, "
+                        "out)");
     }
   }
   DseConfig d;
   d.name = text("name", fs::path(path).stem().string());
   d.env = text("env", "hopper");
   d.variant = text("variant", "bfp12_ts1");
+  d.hw = text("hw", "");
   d.out = text("out", "reports");
   const std::string iterations = text("iterations", "20");
   char* end = nullptr;
@@ -97,6 +99,7 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
     std::string cmd = shell_quote(binary) + " --log-level error estimate --json --env " +
                       shell_quote(d.env) + " --variant " + shell_quote(d.variant) + " -n " +
                       std::to_string(d.iterations);
+    if (!d.hw.empty()) cmd += " --hw " + shell_quote(d.hw);
     for (const auto& [k, v] : d.set) cmd += " --set " + shell_quote(k + "=" + v);
     std::string label;
     for (size_t g = 0; g < d.grid.size(); ++g) {

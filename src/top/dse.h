@@ -9,6 +9,7 @@
 //   name: dse_mantissa
 //   env: hopper              # --env
 //   variant: bfp12_ts1       # --variant
+//   hw: u50/bfp12            # --hw (default: the run config's accelerator)
 //   iterations: 20           # estimate -n
 //   set: {KEY: VALUE}        # for every point
 //   grid:                    # every combination; "k1,k2" sets several keys to one value
@@ -22,7 +23,7 @@
 namespace td3sim {
 
 struct DseConfig {
-  std::string name, env, variant, out;
+  std::string name, env, variant, hw, out;
   int64_t iterations = 20;
   std::vector<std::pair<std::string, std::string>> set;
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;  // keys, values

@@ -298,10 +298,16 @@ int run_sweep_command(const std::string& file, int jobs) {
   return r.stopped > 0 || g_stop ? 130 : 0;
 }
 
-int run_report(const std::string& runs, const std::string& out, const std::string& paper) {
-  const ReportResult r = write_learning_report(runs, out, paper);
-  std::printf("report: %d runs under %s\n", r.runs, runs.c_str());
-  for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());
+int run_report(const std::string& runs, const std::string& out, const std::string& paper,
+               int iterations, double torch_its) {
+  if (!runs.empty()) {
+    const ReportResult r = write_learning_report(runs, out, paper);
+    std::printf("report: %d runs under %s\n", r.runs, runs.c_str());
+    for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());
+  }
+  const ReportResult h = write_hardware_report(
+      out, paper, fs::read_symlink("/proc/self/exe").string(), iterations, torch_its);
+  for (const std::string& f : h.written) std::printf("wrote %s\n", f.c_str());
   return 0;
 }
 
@@ -426,10 +432,22 @@ int run(int argc, char** argv) {
       ->capture_default_str();
 
   CLI::App* report_cmd = app.add_subcommand(
-      "report", "Tables I and II (learning performance) from the runs of sweeps, beside the paper");
+      "report",
+      "the paper's Tables I and II from the runs of sweeps (when RUNS is given) and Tables III "
+      "and IV from the calibrated U50 designs through the model, beside the paper");
   std::string report_runs, report_out = "reports",
                            report_paper = default_config_dir() + "/paper/tables.yaml";
-  report_cmd->add_option("runs", report_runs, "directory of runs (e.g. runs/sweeps)")->required();
+  int report_iterations = 8;  // as docs/calibration.md and its test
+  double report_torch = 0;
+  report_cmd->add_option("runs", report_runs, "directory of runs (e.g. runs/sweeps/reduced)");
+  report_cmd->add_option("-n,--iterations", report_iterations, "full iterations per U50 estimate")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  report_cmd
+      ->add_option("--torch-its", report_torch,
+                   "the PyTorch peer's training iterations/s on this machine "
+                   "(bench/compare_torch.sh), for Table III's CPU baseline")
+      ->check(CLI::Range(0.0, 1e9));
   report_cmd->add_option("-o,--out", report_out, "where the tables go")->capture_default_str();
   report_cmd->add_option("--paper", report_paper, "the paper's values")->capture_default_str();
 
@@ -462,7 +480,8 @@ int run(int argc, char** argv) {
   if (estimate_cmd->parsed()) return run_estimate(estimate_options, iterations, fill, as_json);
   if (gemm_cmd->parsed()) return run_gemm(gemm);
   if (sweep_cmd->parsed()) return run_sweep_command(sweep_file, jobs);
-  if (report_cmd->parsed()) return run_report(report_runs, report_out, report_paper);
+  if (report_cmd->parsed())
+    return run_report(report_runs, report_out, report_paper, report_iterations, report_torch);
   if (dse_cmd->parsed()) return run_dse_command(dse_file);
   return run_rollout(rollout_options, force);
 }

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <sys/wait.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -166,6 +167,146 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     md += "\n\nRuns counted: " + std::to_string(out.runs) + " under `" + runs_dir + "`.\n";
     const std::string md_path = (fs::path(out_dir) / (name + ".md")).string();
     const std::string csv_path = (fs::path(out_dir) / (name + ".csv")).string();
+    write_file_atomic(md_path, md);
+    write_file_atomic(csv_path, csv);
+    out.written.push_back(md_path);
+    out.written.push_back(csv_path);
+  }
+  return out;
+}
+
+namespace {
+
+nlohmann::json estimate_design(const std::string& binary, const std::string& design,
+                               const std::string& variant, int iterations) {
+  const std::string cmd = "'" + binary + "' --log-level error estimate --json --env hopper -n " +
+                          std::to_string(iterations) + " --hw 'u50/" + design + "' --variant '" +
+                          variant + "' 2>&1";
+  std::fprintf(stderr, "report: estimating %s (%s)\n", design.c_str(), variant.c_str());
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  for (size_t n; pipe && (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
+  const int status = pipe ? pclose(pipe) : -1;
+  if (status != 0) {
+    throw ConfigError("report: estimate of u50/" + design + ": " + out.substr(0, out.find('\n')));
+  }
+  return nlohmann::json::parse(out);
+}
+
+double row_value(const nlohmann::json& r, const std::string& row) {
+  if (row == "fips") return r["fips"];
+  if (row == "power_w") return r["power"]["total_w"];
+  if (row == "fips_per_w") return r["power"]["fips_per_w"];
+  return r["resources"]["total"][row];
+}
+
+const char* row_format(const std::string& row) {
+  return row == "fips" || row == "bram36" || row == "dsp" || row == "ff" || row == "lut" ? "%.0f"
+                                                                                         : "%.2f";
+}
+
+}  // namespace
+
+ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
+                                   const std::string& binary, int iterations, double torch_its) {
+  YAML::Node paper;
+  try {
+    paper = YAML::LoadFile(paper_file);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(paper_file + ": cannot read the paper's tables: " + e.what());
+  }
+  fs::create_directories(out_dir);
+  ReportResult out;
+  std::map<std::string, nlohmann::json> runs;  // design -> estimate
+  for (const char* name : {"table3", "table4"}) {
+    const YAML::Node t = paper[name];
+    if (!t || !t["variants"] || !t["paper"]) {
+      throw ConfigError(paper_file + ": " + name + ": expected title, columns, variants, paper");
+    }
+    std::vector<std::string> designs;
+    for (const auto& c : t["columns"]) {
+      const std::string d = c.Scalar();
+      if (!t["variants"][d]) continue;
+      designs.push_back(d);
+      if (!runs.count(d))
+        runs[d] = estimate_design(binary, d, t["variants"][d].Scalar(), iterations);
+    }
+    const bool table3 = std::string(name) == "table3";
+    std::string md = "# " + t["title"].as<std::string>() + "\n\n";
+    md += "td3sim's model of the calibrated Alveo U50 designs (`configs/hw/u50/`, Hopper, " +
+          std::to_string(iterations) +
+          " full iterations each, power averaged over the whole estimate, its replay fill "
+          "included) against the paper; each cell: model (paper, change). "
+          "docs/calibration.md explains the fit.\n\n| |";
+    std::string csv = "row,design,variant,model,paper,change_pct\n";
+    if (table3) md += " CPU (paper) | GPU (paper) | this CPU, golden fp32 |";
+    for (const std::string& d : designs) md += " " + d + " |";
+    md += "\n|---|";
+    if (table3) md += "---|---|---|";
+    for (size_t i = 0; i < designs.size(); ++i) md += "---|";
+    md += "\n";
+    const double cpu_fips =
+        runs.count("td3_ori") ? runs["td3_ori"]["this_cpu"]["fips"].get<double>() : NAN;
+    for (const auto& row : t["paper"]) {
+      const std::string r = row.first.Scalar();
+      md += "| " + r + " |";
+      if (table3) {
+        md += " " + number(row.second["cpu"].as<double>(NAN), row_format(r)) + " | " +
+              number(row.second["gpu"].as<double>(NAN), row_format(r)) + " | " +
+              (r == "fips" ? number(cpu_fips, "%.0f") : std::string("–")) + " |";
+        for (const char* platform : {"cpu", "gpu"}) {  // the paper's own, no model
+          csv += r + "," + platform + ",,," + number(row.second[platform].as<double>(NAN), "%.6g") +
+                 ",\n";
+        }
+      }
+      for (const std::string& d : designs) {
+        const double model = row_value(runs[d], r);
+        const double p = row.second[d].as<double>(NAN);
+        md += " " + number(model, row_format(r)) + " (" + number(p, row_format(r)) + ", " +
+              number(100.0 * (model - p) / p, "%+.1f") + "%) |";
+        csv += r + "," + d + "," + t["variants"][d].Scalar() + "," + number(model, "%.6g") + "," +
+               number(p, "%.6g") + "," + number(100.0 * (model - p) / p, "%.2f") + "\n";
+      }
+      md += "\n";
+    }
+    if (table3) {
+      md += "| speed-up over this CPU (golden fp32) | | | 1.00 |";
+      for (const std::string& d : designs)
+        md += " " + number(runs[d]["fips"].get<double>() / cpu_fips, "%.2f") + " |";
+      md += "\n| speed-up over the paper's CPU, GPU | | | |";
+      const double pcpu = t["paper"]["fips"]["cpu"].as<double>(NAN);
+      const double pgpu = t["paper"]["fips"]["gpu"].as<double>(NAN);
+      for (const std::string& d : designs) {
+        const double f = runs[d]["fips"].get<double>();
+        md += " " + number(f / pcpu, "%.1f") + "×, " + number(f / pgpu, "%.1f") + "× |";
+      }
+      md += "\n\nThis CPU: " + number(cpu_fips, "%.1f") +
+            " FIPS for td3sim's fp32 golden agent on one thread, MuJoCo steps included, measured "
+            "by the TD3-ori estimate.";
+      if (torch_its > 0) {
+        md += " The PyTorch peer (bench/compare_torch.sh, OpenBLAS, its best thread count) did " +
+              number(torch_its, "%.1f") +
+              " training iterations/s on random replay data, without "
+              "environment steps.";
+        csv += "torch_training_iterations_per_s,this_cpu,td3_ori," + number(torch_its, "%.6g") +
+               ",,\n";
+      }
+      csv += "fips,this_cpu,td3_ori," + number(cpu_fips, "%.6g") + ",,\n";
+      md += " The paper's CPU is a Ryzen 7 3800X with PyTorch, its GPU an RTX 2070 Super.\n";
+    } else {
+      md += "| fits the " + runs.begin()->second["resources"]["device"].get<std::string>() + " |";
+      for (const std::string& d : designs) {
+        md += std::string(" ") + (runs[d]["resources"]["fits"].get<bool>() ? "yes" : "no") + " |";
+      }
+      md += "\n| uram (not in the paper) |";
+      for (const std::string& d : designs) {
+        md += " " + number(runs[d]["resources"]["total"]["uram"].get<double>(), "%.0f") + " |";
+      }
+      md += "\n";
+    }
+    const std::string md_path = (fs::path(out_dir) / (std::string(name) + ".md")).string();
+    const std::string csv_path = (fs::path(out_dir) / (std::string(name) + ".csv")).string();
     write_file_atomic(md_path, md);
     write_file_atomic(csv_path, csv);
     out.written.push_back(md_path);

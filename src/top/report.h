@@ -20,4 +20,14 @@ struct ReportResult {
 ReportResult write_learning_report(const std::string& runs_dir, const std::string& out_dir,
                                    const std::string& paper_file);
 
+// Tables III and IV: every design of the paper file's table3/table4 `variants` (the calibrated
+// accelerator configs configs/hw/u50/<design>.yaml and their agent variants), estimated through
+// the model by `binary` (one child `estimate` each, `iterations` full iterations on Hopper), beside
+// the paper's values and its CPU and GPU columns. This machine's CPU baseline: the fp32 golden
+// agent's FIPS, which the TD3-ori estimate measures on the same iterations, and the PyTorch
+// peer's training iterations/s when `torch_its` > 0 (bench/compare_torch.sh; no env step).
+// Writes DIR/table3.md, .csv and DIR/table4.md, .csv.
+ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
+                                   const std::string& binary, int iterations, double torch_its);
+
 }  // namespace td3sim

@@ -6,4 +6,5 @@ add_dependencies(cli_test td3sim)
 # Learning-curve and DSE plots (python3-matplotlib, installed by tools/setup.sh --test).
 add_test(NAME Plot.LearningCurvesFromSweepRuns
          COMMAND ${TD3SIM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py
-                 ${PROJECT_SOURCE_DIR}/tools/plot_learning.py ${PROJECT_SOURCE_DIR}/tools/plot_dse.py)
+                 ${PROJECT_SOURCE_DIR}/tools/plot_learning.py ${PROJECT_SOURCE_DIR}/tools/plot_dse.py
+                 ${PROJECT_SOURCE_DIR}/tools/plot_hardware.py)

@@ -1,5 +1,6 @@
 """tools/plot_learning.py on fake sweep runs: one PNG and one SVG per environment, a clear error
-(exit 2) for a directory without runs; tools/plot_dse.py on a fake `td3sim dse` CSV."""
+(exit 2) for a directory without runs; tools/plot_dse.py on a fake `td3sim dse` CSV;
+tools/plot_hardware.py on a fake `td3sim report` Table III/IV output."""
 import pathlib
 import subprocess
 import sys
@@ -39,4 +40,26 @@ with tempfile.TemporaryDirectory() as tmp:
     r = subprocess.run([sys.executable, script, str(root / "empty")], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "no <env>/<variant>/seed<k>/eval.csv" in r.stderr, r.stderr
+    # tools/plot_hardware.py on a fake `td3sim report` output.
+    hw_script = sys.argv[3]
+    reports = root / "reports"
+    reports.mkdir()
+    designs = ("td3_ori", "bfp12")
+    (reports / "table3.csv").write_text(
+        "row,design,variant,model,paper,change_pct\n" + "fips,cpu,,,123,\nfips,gpu,,,320,\n" +
+        "".join(f"{row},{d},{d},{v},{v * 1.1},-9\n" for row, v in
+                (("fips", 500), ("power_w", 25), ("fips_per_w", 20)) for d in designs) +
+        "fips,this_cpu,td3_ori,150,,\n")
+    (reports / "table4.csv").write_text(
+        "row,design,variant,model,paper,change_pct\n" +
+        "".join(f"{row},{d},{d},{v},{v},0\n" for row, v in
+                (("ff", 6e5), ("lut", 7e5), ("bram36", 700), ("dsp", 3000)) for d in designs))
+    r = subprocess.run([sys.executable, hw_script, str(reports)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("fips", "power", "resources"):
+        assert (reports / f"{name}.png").read_bytes().startswith(b"\x89PNG"), name
+        assert "<svg" in (reports / f"{name}.svg").read_text(), name
+    r = subprocess.run([sys.executable, hw_script, str(root / "empty")], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "plot_hardware: error" in r.stderr, r.stderr
 print("plot_test: ok")

@@ -167,6 +167,19 @@ TEST(Report, TablesFromRunsBesideThePaper) {
             std::string::npos)
       << t2;
   EXPECT_EQ(run("report /nonexistent/runs"), 2);
+  // Tables III and IV come with every report: the five U50 designs through the model, one CSV
+  // row per cell (docs/calibration.md and its test hold the values).
+  const std::string t3 = read(out / "table3.csv"), t4 = read(out / "table4.csv");
+  for (const char* d : {"td3_ori", "ts1", "bfp24", "bfp12", "td3lite"}) {
+    for (const char* row : {"fips,", "power_w,", "fips_per_w,"}) {
+      EXPECT_NE(t3.find(std::string("\n") + row + d + ","), std::string::npos) << row << d;
+    }
+    for (const char* row : {"ff,", "lut,", "bram36,", "dsp,"}) {
+      EXPECT_NE(t4.find(std::string("\n") + row + d + ","), std::string::npos) << row << d;
+    }
+  }
+  EXPECT_NE(t3.find("\nfips,this_cpu,td3_ori,"), std::string::npos) << t3;
+  EXPECT_NE(read(out / "table4.md").find("| fits the Alveo U50 | yes | yes |"), std::string::npos);
 }
 
 TEST(Run, RefusesBadResumeDirectory) {

@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""Bar plots of Tables III and IV from `td3sim report` output, model beside paper: FIPS per
+design (the paper's Fig. 7, with the paper's CPU and GPU and this machine's CPU), power and
+FIPS/W, and resource utilisation of the device.
+
+    /usr/bin/python3 tools/plot_hardware.py reports [--out reports]
+    (python3-matplotlib: tools/setup.sh --report)
+
+Reads DIR/table3.csv and DIR/table4.csv; writes OUT/fips.png, power.png, resources.png (and
+.svg). Exit 2 on bad input.
+"""
+import argparse
+import csv
+import pathlib
+import sys
+
+# The U50's capacity (Table IV's last row), for utilisation.
+CAPACITY = {"ff": 1743360, "lut": 871680, "bram36": 1344, "dsp": 5952}
+
+
+def read_cells(path):
+    """{(row, design): (model, paper)} from a report CSV, and the designs in order."""
+    cells, designs = {}, []
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    if not rows or not {"row", "design", "model", "paper"} <= set(rows[0]):
+        raise ValueError(f"'{path}' is not `td3sim report` output (row, design, model, paper)")
+    for r in rows:
+        paper = float(r["paper"]) if r["paper"] not in ("", "–") else None
+        model = float(r["model"]) if r["model"] not in ("", "–") else None
+        cells[(r["row"], r["design"])] = (model, paper)
+        if model is not None and r["design"] != "this_cpu" and r["design"] not in designs:
+            designs.append(r["design"])
+    return cells, designs
+
+
+def bars(ax, designs, model, paper, ylabel):
+    x = range(len(designs))
+    w = 0.4
+    ax.bar([i - w / 2 for i in x], model, w, label="td3sim model")
+    ax.bar([i + w / 2 for i in x], [p if p is not None else 0 for p in paper], w, label="paper")
+    ax.set_xticks(list(x))
+    ax.set_xticklabels(designs, rotation=20)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("reports", type=pathlib.Path)
+    parser.add_argument("--out", type=pathlib.Path)
+    args = parser.parse_args()
+    out = args.out or args.reports
+    try:
+        t3, designs = read_cells(args.reports / "table3.csv")
+        t4, _ = read_cells(args.reports / "table4.csv")
+    except (OSError, ValueError) as e:
+        print(f"plot_hardware: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("plot_hardware: error: python3-matplotlib is missing (tools/setup.sh --report)",
+              file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+
+    def save(fig, name):
+        fig.tight_layout()
+        for ext in ("png", "svg"):
+            fig.savefig(out / f"{name}.{ext}", dpi=120)
+        plt.close(fig)
+
+    # FIPS: the FPGA designs, model and paper, and the CPU baselines.
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    bars(ax, designs, [t3[("fips", d)][0] for d in designs],
+         [t3[("fips", d)][1] for d in designs], "full iterations per second (FIPS)")
+    cpu = t3.get(("fips", "this_cpu"))
+    if cpu:
+        ax.axhline(cpu[0], color="gray", linestyle="--", label="this CPU, golden fp32")
+    for platform, style in (("cpu", ":"), ("gpu", "-.")):
+        if ("fips", platform) in t3:
+            ax.axhline(t3[("fips", platform)][1], color="black", linestyle=style, linewidth=0.8,
+                       label=f"paper's {platform.upper()}")
+    ax.legend()
+    ax.set_title("FIPS on Hopper (paper's Fig. 7)")
+    save(fig, "fips")
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    bars(left, designs, [t3[("power_w", d)][0] for d in designs],
+         [t3[("power_w", d)][1] for d in designs], "power (W)")
+    bars(right, designs, [t3[("fips_per_w", d)][0] for d in designs],
+         [t3[("fips_per_w", d)][1] for d in designs], "FIPS / W")
+    save(fig, "power")
+
+    fig, axes = plt.subplots(1, 4, figsize=(15, 4.5))
+    for ax, resource in zip(axes, ("ff", "lut", "bram36", "dsp")):
+        bars(ax, designs, [100 * t4[(resource, d)][0] / CAPACITY[resource] for d in designs],
+             [100 * t4[(resource, d)][1] / CAPACITY[resource] for d in designs],
+             f"{resource} (% of the U50)")
+        ax.axhline(100, color="red", linewidth=0.8)
+    save(fig, "resources")
+    print(f"plot_hardware: wrote fips, power, resources (.png, .svg) to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
