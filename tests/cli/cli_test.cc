@@ -89,6 +89,13 @@ TEST(Cli, UnknownEnvironmentIsRefused) {
                  "--env humanoid: unknown environment 'humanoid' (allowed: hopper");
 }
 
+TEST(Cli, UnknownAcceleratorAndUnsizedArrayAreRefused) {
+  expect_refused("estimate --hw nosuch",
+                 "--hw nosuch: no such accelerator config (allowed: default");
+  expect_refused("estimate --set hw.array.count=0",
+                 "hw.array.count: 0 (sized by the budget) needs hw.array.multiplier_budget > 0");
+}
+
 TEST(Cli, InvalidModelFileIsRefusedWithMuJoCosMessage) {
   const fs::path dir = fresh_dir("model");
   fs::create_directories(dir);
