@@ -131,6 +131,21 @@ TEST_F(ConfigTest, ComposesEnvAndHwFilesRelativeToTheRunConfig) {
   EXPECT_EQ(c.seed, 7u);
 }
 
+// A hardware file that starts from another changes only its own keys: maps merge key by key,
+// through two levels, and the run config's keys beside `include` win over both.
+TEST_F(ConfigTest, IncludedFilesStartFromOthersAndMergeMaps) {
+  write("hw/base.yaml", "clock_mhz: 200\narray: {rows: 8, cols: 4, count: 3}\n");
+  write("hw/mid.yaml", "include: base.yaml\narray: {count: 5}\n");
+  write("hw/top.yaml", "include: mid.yaml\narray: {cols: 2}\n");
+  const Config c = load_config(write("run.yaml", "hw: {include: hw/top.yaml, clock_mhz: 250}\n"));
+  EXPECT_EQ(c.hw.clock_mhz, 250.0);
+  EXPECT_EQ(c.hw.array.shape.rows, 8);
+  EXPECT_EQ(c.hw.array.shape.cols, 2);
+  EXPECT_EQ(c.hw.array.count, 5);
+  write("hw/loop.yaml", "include: loop.yaml\n");
+  EXPECT_THROW(load_config(write("run.yaml", "hw: hw/loop.yaml\n")), ConfigError);
+}
+
 TEST_F(ConfigTest, InlineSectionsAndAbsentSectionsWork) {
   const Config c = load_config(write("run.yaml", "env:\n  name: walker2d\n"));
   EXPECT_EQ(c.env.name, "walker2d");
