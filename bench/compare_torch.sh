@@ -74,17 +74,20 @@ echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
 import glob, json, re, sys
 
 tmp, rounds = sys.argv[1], int(sys.argv[2])
-sim = {}  # (obs, act, lite) -> [wall it/s, counter it/s], best over rounds
+sim = {}  # (obs, act, lite) -> [wall it/s, counter it/s, threads], best over rounds and threads
 for path in sorted(glob.glob(f"{tmp}/bench.*.json")):
     for b in json.load(open(path))["benchmarks"]:
-        m = re.search(r"obs:(\d+)/act:(\d+)/td3lite:(\d)", b["name"])
+        m = re.search(r"obs:(\d+)/act:(\d+)/td3lite:(\d)(?:/threads:(\d))?", b["name"])
         if not m or b.get("run_type") != "iteration":
             continue
-        key = tuple(int(g) for g in m.groups())
+        key = tuple(int(g) for g in m.groups()[:3])
+        threads = int(m.group(4) or 1)
         scale = {"ns": 1e9, "us": 1e6, "ms": 1e3, "s": 1.0}[b["time_unit"]]
         wall = scale / b["real_time"]
-        best = sim.setdefault(key, [0.0, 0.0])
-        best[0], best[1] = max(best[0], wall), max(best[1], b["iterations/s"])
+        best = sim.setdefault(key, [0.0, 0.0, 1])
+        if wall > best[0]:
+            best[0], best[2] = wall, threads
+        best[1] = max(best[1], b["iterations/s"])
 peer, blas = {}, set()  # (obs, act) -> {threads: [wall it/s, CPU it/s]}, best over rounds
 for line in open(f"{tmp}/peer.txt"):
     f = dict(kv.split("=", 1) for kv in line.split()[1:])
@@ -110,7 +113,8 @@ for (obs, act), name in (((11, 3), "Hopper 11/3"), ((111, 8), "Ant 111/8")):
         rows.append((name, "missing", "", "", "", "", ""))
         continue
     bt = max(d, key=lambda t: d[t][0])
-    rows.append((name, f"{fp32[0]:.1f} [{fp32[1]:.1f}]", f"{lite[0]:.1f} [{lite[1]:.1f}]",
+    rows.append((name, f"{fp32[0]:.1f} [{fp32[1]:.1f}] ({fp32[2]} thr)",
+                 f"{lite[0]:.1f} [{lite[1]:.1f}] ({lite[2]} thr)",
                  f"{d[bt][0]:.1f} [{d[bt][1]:.1f}] ({bt} thr)",
                  " ".join(f"{t}:{d[t][0]:.1f}" for t in sorted(d)),
                  f"{fp32[0] / d[bt][0]:.2f} [{fp32[1] / d[1][1]:.2f}]" if 1 in d

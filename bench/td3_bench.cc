@@ -10,9 +10,10 @@ namespace {
 using td3sim::td3::Agent;
 using td3sim::td3::Td3Config;
 
-Td3Config variant(bool lite) {
+Td3Config variant(bool lite, int threads) {
   Td3Config c;
   c.replay_capacity = 100000;
+  c.threads = threads;
   if (lite) {
     c.critic = {td3sim::td3::Topology::ts, 1, 300, 256};
     td3sim::numerics::NumberFormat bfp12;
@@ -26,7 +27,7 @@ Td3Config variant(bool lite) {
 void BM_TrainIteration(benchmark::State& state) {
   const int obs = static_cast<int>(state.range(0)), act = static_cast<int>(state.range(1));
   const bool lite = state.range(2) != 0;
-  Agent agent(variant(lite), obs, act, 1.0f, 1);
+  Agent agent(variant(lite, static_cast<int>(state.range(3))), obs, act, 1.0f, 1);
   td3sim::numerics::Rng rng(2);
   std::vector<float> s(obs), a(act), s2(obs);
   for (int t = 0; t < 10000; ++t) {
@@ -40,13 +41,12 @@ void BM_TrainIteration(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// obs, act, BFP12-TS1
+// obs, act, BFP12-TS1, td3.threads (2: the twin critics' heads at once)
 BENCHMARK(BM_TrainIteration)
-    ->ArgNames({"obs", "act", "td3lite"})
-    ->Args({11, 3, 0})
-    ->Args({11, 3, 1})
-    ->Args({111, 8, 0})
-    ->Args({111, 8, 1})
+    ->ArgNames({"obs", "act", "td3lite", "threads"})
+    ->ArgsProduct({{11}, {3}, {0, 1}, {1, 2}})
+    ->ArgsProduct({{111}, {8}, {0, 1}, {1, 2}})
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 

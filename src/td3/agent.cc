@@ -37,6 +37,14 @@ Agent::Agent(const Td3Config& config, int obs_dim, int act_dim, float max_action
   critic_target_ = critic_;
   kernels_.formats = config.numerics.gemm_formats();
   kernels_.rng = &rounding_rng_;
+  // Stochastic rounding draws from one stream in GEMM order, so its heads stay in order.
+  bool stochastic = false;
+  for (const numerics::NumberFormat* f :
+       {&config.numerics.forward, &config.numerics.backward, &config.numerics.gradient}) {
+    stochastic |= f->kind == numerics::Kind::bfp && f->rounding == numerics::Rounding::stochastic;
+  }
+  if (config.threads >= 2 && !stochastic) pair_ = std::make_unique<PairRunner>();
+  kernels_.pair = pair_.get();
 }
 
 std::vector<RandomSource*> Agent::random_sources() {
@@ -46,6 +54,7 @@ std::vector<RandomSource*> Agent::random_sources() {
 void Agent::set_executor(Executor* executor) {
   exec_ = executor ? executor : &direct_executor();
   kernels_.executor = executor;
+  kernels_.pair = executor ? nullptr : pair_.get();  // an executor sees the ops in order
 }
 
 void Agent::stage(Stage s, Net net) {
@@ -166,7 +175,15 @@ TrainInfo Agent::train_on(const Batch& b, const Mat<float>& smoothing) {
   ++critic_steps_;
   const std::vector<Dense<float>*> critic_layers = critic_.layers();
   exec_->update(optimizer_op(config_.optimizer, Net::critic, updated_params(critic_layers)), [&] {
-    for (Dense<float>* d : critic_layers) optimizer_step(*d, config_.optimizer, critic_steps_);
+    // Element by element, layer by layer: the two halves of the list at once give the same bits.
+    const size_t half = critic_layers.size() / 2;
+    auto step = [&](size_t from, size_t to) {
+      for (size_t i = from; i < to; ++i) {
+        optimizer_step(*critic_layers[i], config_.optimizer, critic_steps_);
+      }
+    };
+    run_both(
+        kernels_.pair, [&] { step(0, half); }, [&] { step(half, critic_layers.size()); });
   });
 
   if (iterations_ % config_.policy_delay == 0) {

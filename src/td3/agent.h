@@ -10,6 +10,7 @@
 // its ops; the default executor just runs them.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "numerics/format.h"
@@ -64,6 +65,7 @@ struct Td3Config {
   int replay_capacity = 1000000;   // transitions the replay buffer holds
   RngKind rng = RngKind::lfsr16;   // the accelerator's LFSR, or a software PRNG
   NumericsConfig numerics;         // forward, backward and gradient GEMM formats
+  int threads = 1;  // 2: the twin critics' heads at once (golden agent only; same results)
 };
 
 struct TrainInfo {
@@ -128,6 +130,7 @@ class Agent {
   RandomSource explore_rng_, smooth_rng_, sample_rng_, subset_rng_;
   numerics::Rng rounding_rng_;
   Kernels<float> kernels_;
+  std::unique_ptr<PairRunner> pair_;  // td3.threads 2, without stochastic rounding
   Executor* exec_ = &direct_executor();
   int64_t iterations_ = 0, actor_steps_ = 0, critic_steps_ = 0;
   Batch batch_;

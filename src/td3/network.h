@@ -38,9 +38,12 @@ struct Extent {
   int64_t m = -1, k = -1, n = -1;
 };
 
+class PairRunner;
+
 template <>
 struct Kernels<double> {
-  int head = -1;  // unused in double (see Kernels<float>)
+  int head = -1;               // unused in double (see Kernels<float>)
+  PairRunner* pair = nullptr;  // unused in double
   void forward(const Mat<double>& x, const Mat<double>& w, Mat<double>& out) const {
     out.noalias() = x * w;
   }
@@ -63,6 +66,7 @@ struct Kernels<float> {
   Executor* executor = nullptr;   // where the GEMMs run; null: here, untimed
   Net net = Net::actor;           // the network whose GEMMs these are (set by the agent)
   int head = -1;                  // twin critics: the head (0: Q1, 1: Q2), else -1
+  PairRunner* pair = nullptr;     // twin critics' heads at once on two threads (td3.threads 2)
 
   void forward(const Mat<float>& x, const Mat<float>& w, Mat<float>& out) const {
     run(GemmKind::forward, x, w, formats.forward, out);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "td3/network.h"
+#include "td3/pair_runner.h"
 
 namespace td3sim::td3 {
 
@@ -146,8 +147,9 @@ Kernels<S> head_kernels(const Kernels<S>& k, int i) {
 template <class S>
 void TwinCritic<S>::forward(const Mat<S>& sa, const Kernels<S>& k, Mat<S>& q1, Mat<S>& q2) {
   const Mat<S>& h = trunk_.empty() ? sa : trunk_.forward(sa, k);
-  q1 = heads_[0].forward(h, head_kernels(k, 0));
-  q2 = heads_[1].forward(h, head_kernels(k, 1));
+  run_both(
+      k.pair, [&] { q1 = heads_[0].forward(h, head_kernels(k, 0)); },
+      [&] { q2 = heads_[1].forward(h, head_kernels(k, 1)); });
 }
 
 template <class S>
@@ -159,13 +161,12 @@ const Mat<S>& TwinCritic<S>::forward_q1(const Mat<S>& sa, const Kernels<S>& k) {
 template <class S>
 void TwinCritic<S>::backward(const Mat<S>& dq1, const Mat<S>& dq2, const Kernels<S>& k) {
   const Backprop heads_bp{true, !trunk_.empty(), true};
-  if (trunk_.empty()) {
-    heads_[0].backward(dq1, head_kernels(k, 0), heads_bp);
-    heads_[1].backward(dq2, head_kernels(k, 1), heads_bp);
-    return;
-  }
-  dh_ = heads_[0].backward(dq1, head_kernels(k, 0), heads_bp);
-  dh_ += heads_[1].backward(dq2, head_kernels(k, 1), heads_bp);
+  const Mat<S>* dh[2] = {nullptr, nullptr};
+  run_both(
+      k.pair, [&] { dh[0] = &heads_[0].backward(dq1, head_kernels(k, 0), heads_bp); },
+      [&] { dh[1] = &heads_[1].backward(dq2, head_kernels(k, 1), heads_bp); });
+  if (trunk_.empty()) return;
+  dh_ = *dh[0] + *dh[1];
   trunk_.backward(dh_, k, Backprop{true, false, true});
 }
 

@@ -583,6 +583,7 @@ void visit(V& v, td3::Td3Config& c) {
   v.field("replay_capacity", c.replay_capacity, Range{1, 1e8});
   v.field("rng", c.rng);
   v.section("numerics", c.numerics);
+  v.field("threads", c.threads, Range{1, 2});
 }
 
 const std::vector<std::string>& model_names() {

@@ -61,6 +61,22 @@ TEST(Run, WritesMetricsEvalSummaryAndCheckpoint) {
   EXPECT_TRUE(fs::exists(dir / "config.yaml"));
 }
 
+// td3.threads 2 runs the twin critics' heads on two threads: separate critics and a shared
+// TS trunk learn bit for bit what one thread learns.
+TEST(Run, TwoThreadsLearnExactlyWhatOneThreadLearns) {
+  for (const char* variant : {"td3_ori", "bfp12_ts1"}) {
+    const fs::path one = fresh(std::string("threads1_") + variant),
+                   two = fresh(std::string("threads2_") + variant);
+    std::string args = tiny(one, 500) + " --model functional --set run.checkpoint_every=500";
+    args.replace(args.find("bfp12_ts1"), 9, variant);
+    ASSERT_EQ(run(args), 0);
+    std::string args2 = args;
+    args2.replace(args2.find(one.string()), one.string().size(), two.string());
+    ASSERT_EQ(run(args2 + " --set td3.threads=2"), 0);
+    expect_same_results(one, two, false);
+  }
+}
+
 TEST(Run, ResumeAfterAPlannedStopIsBitExact) {
   const fs::path straight = fresh("straight"), split = fresh("split");
   ASSERT_EQ(run(tiny(straight, 600)), 0);
