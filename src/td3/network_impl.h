@@ -87,7 +87,7 @@ const Mat<S>& Stack<S>::backward(const Mat<S>& dy, const Kernels<S>& k, const Ba
       return bp.subsets && !mask.empty() ? std::count(mask.begin(), mask.end(), 1) : all;
     };
     const int64_t outs = active(d.cols, d.out()), ins = active(d.rows, d.in());
-    if (bp.param_grads) {
+    auto gradient = [&] {
       k.gradient(input_of(l), d.delta, d.dw, Extent{ins, -1, outs});
       d.db = d.delta.colwise().sum();
       if (bp.subsets && !d.rows.empty()) {
@@ -95,14 +95,19 @@ const Mat<S>& Stack<S>::backward(const Mat<S>& dy, const Kernels<S>& k, const Ba
           if (!d.rows[i]) d.dw.row(i).setZero();
         }
       }
+    };
+    // Layer l−1's delta is scratch here: the next step overwrites it.
+    Mat<S>* const downstream = l > 0 ? &layers_[l - 1].delta : bp.input_grad ? &dx_ : nullptr;
+    auto delta = [&] { k.backward(d.delta, d.w, *downstream, Extent{-1, outs, ins}); };
+    // The weight gradient and the delta below read the same delta and write apart: at once.
+    if (bp.param_grads && downstream) {
+      run_both(k.pair, gradient, delta);
+    } else if (bp.param_grads) {
+      gradient();
+    } else if (downstream) {
+      delta();
     }
-    if (l > 0) {
-      // Scratch: overwritten by layer l-1.
-      k.backward(d.delta, d.w, layers_[l - 1].delta, Extent{-1, outs, ins});
-      upstream = &layers_[l - 1].delta;
-    } else if (bp.input_grad) {
-      k.backward(d.delta, d.w, dx_, Extent{-1, outs, ins});
-    }
+    if (l > 0) upstream = &layers_[l - 1].delta;
   }
   if (!bp.input_grad) dx_.resize(0, 0);
   return dx_;
@@ -141,6 +146,7 @@ template <class S>
 Kernels<S> head_kernels(const Kernels<S>& k, int i) {
   Kernels<S> h = k;
   h.head = i;
+  h.pair = nullptr;  // the heads themselves take the pair (one job per thread)
   return h;
 }
 
