@@ -1,8 +1,8 @@
 # Resource cost table: what one operator or unit instance costs on an UltraScale+ FPGA. Each
 # module multiplies these by its own parameters (docs/costs.md has the formulas). STATUS: the
-# DSP48E2 shape is a fact of the device; the fp32 operator costs are the order of magnitude of
-# AMD's Floating-Point Operator (PG060) at full DSP usage; every other value is an uncalibrated
-# assumption until the calibrated U50 configs fit them against the paper's Table IV.
+# DSP48E2 shape is a fact of the device; values marked FITTED were fitted with the calibrated
+# U50 configs against the paper's Table IV (docs/calibration.md, which lists them); the others
+# are order-of-magnitude assumptions.
 dsp_a_bits: 27                 # DSP48E2 multiplier: signed 27 x 18 (UG579)
 dsp_b_bits: 18
 fp32_multiplier: {ff: 120, lut: 100, bram36: 0, dsp: 2}   # FITTED ff; dsp: 24x24 significands
