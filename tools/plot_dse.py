@@ -12,6 +12,8 @@ import csv
 import pathlib
 import sys
 
+from plotting import pyplot
+
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -29,13 +31,8 @@ def main():
         print(f"plot_dse: error: '{args.csv}' is not `td3sim dse` output (columns {sorted(needed)})",
               file=sys.stderr)
         return 2
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("plot_dse: error: python3-matplotlib is missing (tools/setup.sh --report)",
-              file=sys.stderr)
+    plt = pyplot("plot_dse")
+    if plt is None:
         return 2
     keys = [k for k in rows[0] if k not in needed | {"power_w", "ff", "lut", "bram36"}]
     label = lambda r: ", ".join(f"{k.split(',')[0].split('.')[-1]}={r[k]}" for k in keys)

@@ -14,6 +14,8 @@ import csv
 import pathlib
 import sys
 
+from plotting import pyplot
+
 # The U50's capacity (Table IV's last row), for utilisation.
 CAPACITY = {"ff": 1743360, "lut": 871680, "bram36": 1344, "dsp": 5952}
 
@@ -57,13 +59,8 @@ def main():
     except (OSError, ValueError) as e:
         print(f"plot_hardware: error: {e}", file=sys.stderr)
         return 2
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("plot_hardware: error: python3-matplotlib is missing (tools/setup.sh --report)",
-              file=sys.stderr)
+    plt = pyplot("plot_hardware")
+    if plt is None:
         return 2
     out.mkdir(parents=True, exist_ok=True)
 

@@ -13,6 +13,8 @@ import csv
 import pathlib
 import sys
 
+from plotting import pyplot
+
 
 def read_curves(runs):
     """{env: {variant: [(steps, returns) per seed]}} from every eval.csv in the sweep layout."""
@@ -38,13 +40,8 @@ def main():
     if not args.runs.is_dir():
         print(f"plot_learning: error: '{args.runs}' is not a directory of runs", file=sys.stderr)
         return 2
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("plot_learning: error: python3-matplotlib is missing (tools/setup.sh --report)",
-              file=sys.stderr)
+    plt = pyplot("plot_learning")
+    if plt is None:
         return 2
     curves = read_curves(args.runs)
     if not curves:
