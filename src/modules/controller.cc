@@ -89,17 +89,22 @@ sc_time Controller::now() const {
   return request_start_ + clock_.time(request_cycles_);
 }
 
-uint64_t Controller::send(Unit u, uint64_t offset) {
+uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
   sc_time delay = sc_core::SC_ZERO_TIME;
-  tlm::tlm_generic_payload& p = op_.payload();
   socket(u)->b_transport(p, delay);
-  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
-    throw std::runtime_error(std::string("controller: ") + unit_name(u) + " refused an op");
-  }
   const uint64_t cycles = clock_.cycles(delay);
   if (tracer_ && cycles > 0) {
     tracer_->busy(static_cast<int>(u), now() + clock_.time(offset),
                   now() + clock_.time(offset + cycles));
+  }
+  return cycles;
+}
+
+uint64_t Controller::send(Unit u, uint64_t offset) {
+  tlm::tlm_generic_payload& p = op_.payload();
+  const uint64_t cycles = transport(u, p, offset);
+  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
+    throw std::runtime_error(std::string("controller: ") + unit_name(u) + " refused an op");
   }
   return cycles;
 }
@@ -111,14 +116,7 @@ uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes
   memory_payload_.set_data_ptr(nullptr);  // the data are the agent's matrices
   memory_payload_.set_data_length(static_cast<unsigned int>(bytes));
   memory_payload_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  sc_time delay = sc_core::SC_ZERO_TIME;
-  socket(buffer)->b_transport(memory_payload_, delay);
-  const uint64_t cycles = clock_.cycles(delay);
-  if (tracer_ && cycles > 0) {
-    tracer_->busy(static_cast<int>(buffer), now() + clock_.time(offset),
-                  now() + clock_.time(offset + cycles));
-  }
-  return cycles;
+  return transport(buffer, memory_payload_, offset);
 }
 
 void Controller::advance(uint64_t cycles) {

@@ -103,7 +103,9 @@ class Controller : public sc_core::sc_module, public td3::Executor {
  private:
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
   tlm_utils::simple_initiator_socket<Controller>& socket(Unit u);
-  // One transaction to a unit, starting `offset` cycles into the current op; returns its cycles.
+  // One transaction to a unit, starting `offset` cycles into the current op; returns its cycles
+  // (and traces the unit busy for them). send: the op payload, which the unit must accept.
+  uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
   uint64_t send(Unit u, uint64_t offset = 0);
   uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0);
   void advance(uint64_t cycles);  // the current request's time moves on by `cycles`
