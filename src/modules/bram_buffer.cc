@@ -46,7 +46,6 @@ uint64_t BramBuffer::cycles(int64_t bytes) const {
   return static_cast<uint64_t>(config_.latency + ceil_div(words, config_.ports));
 }
 
-// Blocks of `block_bits` bits arranged `width` bits wide and `block_bits / width` deep.
 int64_t BramBuffer::blocks(int width, int64_t block_bits) const {
   const int64_t banks = ceil_div(config_.ports, 2);
   const int64_t depth = ceil_div(ceil_div(capacity_bytes() * 8, config_.word_bits), banks);

@@ -63,13 +63,14 @@ class BramBuffer : public sc_core::sc_module {
   int64_t bram36() const;
   // The same blocks counted as URAM288 when the buffer is built of UltraRAM.
   int64_t uram288() const;
-  int64_t blocks(int width, int64_t block_bits) const;
   Resources resources() const;
   UnitStats& stats() { return stats_; }
   const UnitStats& stats() const { return stats_; }
   const BramConfig& config() const { return config_; }
 
  private:
+  // Blocks of `block_bits` bits, `width` bits wide, that hold the buffer's capacity.
+  int64_t blocks(int width, int64_t block_bits) const;
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
 
   BramConfig config_;

@@ -6,6 +6,7 @@ target_link_libraries(td3sim_npy PRIVATE td3sim_options)
 add_library(td3sim_top
   config.cc
   dse.cc
+  estimate_child.cc
   rollout.cc
   report.cc
   run_dir.cc

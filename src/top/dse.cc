@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "top/config.h"
+#include "top/estimate_child.h"
 #include "top/run_dir.h"
 
 namespace td3sim {
@@ -17,12 +18,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 std::vector<std::string> split_keys(const std::string& keys) {
   std::vector<std::string> out;
@@ -96,9 +91,8 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
   std::vector<size_t> index(d.grid.size(), 0);
   for (bool more = true; more;) {
     Point p;
-    std::string cmd = shell_quote(binary) + " --log-level error estimate --json --env " +
-                      shell_quote(d.env) + " --variant " + shell_quote(d.variant) + " -n " +
-                      std::to_string(d.iterations);
+    std::string cmd = "--env " + shell_quote(d.env) + " --variant " + shell_quote(d.variant) +
+                      " -n " + std::to_string(d.iterations);
     if (!d.hw.empty()) cmd += " --hw " + shell_quote(d.hw);
     for (const auto& [k, v] : d.set) cmd += " --set " + shell_quote(k + "=" + v);
     std::string label;
@@ -112,16 +106,7 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
     }
     std::fprintf(stderr, "dse %s: point %zu: %s\n", d.name.c_str(), points.size() + 1,
                  label.c_str());
-    FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
-    std::string out;
-    char buf[4096];
-    for (size_t n; pipe && (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
-    const int status = pipe ? pclose(pipe) : -1;
-    if (status != 0) {
-      throw ConfigError("dse " + d.name + ": point " + label + ": " +
-                        out.substr(0, out.find('\n')));
-    }
-    const json r = json::parse(out);
+    const json r = estimate_in_child(binary, cmd, "dse " + d.name + ": point " + label);
     p.fips = r["fips"];
     p.watts = r["power"]["total_w"];
     p.fips_per_w = r["power"]["fips_per_w"];

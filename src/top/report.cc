@@ -2,7 +2,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <sys/wait.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +11,7 @@
 
 #include "env_bridge/environment.h"
 #include "top/config.h"
+#include "top/estimate_child.h"
 #include "top/run_dir.h"
 
 namespace td3sim {
@@ -179,19 +179,11 @@ namespace {
 
 nlohmann::json estimate_design(const std::string& binary, const std::string& design,
                                const std::string& variant, int iterations) {
-  const std::string cmd = "'" + binary + "' --log-level error estimate --json --env hopper -n " +
-                          std::to_string(iterations) + " --hw 'u50/" + design + "' --variant '" +
-                          variant + "' 2>&1";
   std::fprintf(stderr, "report: estimating %s (%s)\n", design.c_str(), variant.c_str());
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  for (size_t n; pipe && (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
-  const int status = pipe ? pclose(pipe) : -1;
-  if (status != 0) {
-    throw ConfigError("report: estimate of u50/" + design + ": " + out.substr(0, out.find('\n')));
-  }
-  return nlohmann::json::parse(out);
+  return estimate_in_child(binary,
+                           "--env hopper -n " + std::to_string(iterations) + " --hw " +
+                               shell_quote("u50/" + design) + " --variant " + shell_quote(variant),
+                           "report: estimate of u50/" + design);
 }
 
 double row_value(const nlohmann::json& r, const std::string& row) {

@@ -3,15 +3,15 @@
 // every cell it lists as not reproduced is held outside it, so that the document stays true
 // when the model changes.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+
+#include "cli/run_results.h"
 
 namespace td3sim {
 namespace {
@@ -19,15 +19,11 @@ namespace {
 using json = nlohmann::json;
 
 json estimate(const std::string& hw, const std::string& variant) {
-  const std::string cmd = std::string(TD3SIM_BINARY) +
-                          " --log-level warn estimate --env hopper -n 8 --json --hw u50/" + hw +
-                          " --variant " + variant + " 2>/dev/null";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
-  const int status = pclose(pipe);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd;
+  const std::string args =
+      "estimate --env hopper -n 8 --json --hw u50/" + hw + " --variant " + variant;
+  int code = -1;
+  const std::string out = testing_support::capture(args, &code);
+  EXPECT_EQ(code, 0) << args;
   return json::parse(out);
 }
 

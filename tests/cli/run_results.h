@@ -1,6 +1,9 @@
 #pragma once
 // Comparing what two `td3sim run`s left in their run directories.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
 
 #include <filesystem>
 #include <fstream>
@@ -8,6 +11,18 @@
 #include <string>
 
 namespace td3sim::testing_support {
+
+// The stdout of `td3sim --log-level warn ARGS` (stderr dropped), and its exit code in `code`.
+inline std::string capture(const std::string& args, int* code) {
+  const std::string cmd = std::string(TD3SIM_BINARY) + " --log-level warn " + args + " 2>/dev/null";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
+  const int status = pclose(pipe);
+  *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
 
 inline std::string read(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

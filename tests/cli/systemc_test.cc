@@ -20,18 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using testing_support::capture;
 using testing_support::read;
-
-std::string capture(const std::string& args, int* code) {
-  const std::string cmd = std::string(TD3SIM_BINARY) + " --log-level warn " + args + " 2>/dev/null";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
-  const int status = pclose(pipe);
-  *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
 
 fs::path fresh(const std::string& name) {
   const fs::path dir = fs::path(testing::TempDir()) / ("systemc_" + name);

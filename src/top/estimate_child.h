@@ -1,0 +1,18 @@
+#pragma once
+// `td3sim estimate --json` in a child process: SystemC elaborates once per process, so the
+// commands that estimate many designs (dse, report) run one child per design.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace td3sim {
+
+// `s` as one single-quoted shell word.
+std::string shell_quote(const std::string& s);
+
+// Runs `binary --log-level error estimate --json <args>` (args already quoted) and returns its
+// report. Throws ConfigError "<what>: <the first line it printed>" when it fails.
+nlohmann::json estimate_in_child(const std::string& binary, const std::string& args,
+                                 const std::string& what);
+
+}  // namespace td3sim
