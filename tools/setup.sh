@@ -11,6 +11,7 @@ packages=(
   build-essential cmake pkg-config git
   libsystemc-dev          # SystemC 2.3.4 with TLM-2.0 (pkg-config, C++17)
   libmujoco-dev libqhull-dev  # MuJoCo 2.2.2; its CMake package needs qhull
+  libgl-dev libopengl-dev     # ... and the OpenGL development files (find_package(OpenGL))
   libeigen3-dev libspdlog-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
