@@ -17,7 +17,28 @@ std::string resolve_model_path(const EnvSpec& spec, const EnvConfig& config,
   return file.is_absolute() ? file.string() : (std::filesystem::path(models_dir) / file).string();
 }
 
+// MuJoCo's default error handler prints "Press Enter to exit", waits on stdin and writes
+// MUJOCO_LOG.TXT into the working directory; td3sim's throws instead, so a model that fails in
+// simulation (a stack too small, say) ends the command with one line. MuJoCo is built with
+// unwind tables, so the exception crosses its C frames; the mjData it leaves is not used again.
+void install_error_handler() {
+  static const bool installed = [] {
+    mju_user_error = [](const char* message) {
+      std::string m = message;
+      for (char& c : m) c = c == '\n' ? ' ' : c;
+      throw EnvError("MuJoCo error: " + m);
+    };
+    return true;
+  }();
+  (void)installed;
+}
+
 mjModel* load_model(const std::string& path) {
+  install_error_handler();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {  // a FIFO would block mj_loadXML
+    throw EnvError("model file '" + path + "' does not exist or is not a regular file");
+  }
   std::array<char, 1024> error{};
   mjModel* model = mj_loadXML(path.c_str(), nullptr, error.data(), static_cast<int>(error.size()));
   if (model == nullptr) {
@@ -27,10 +48,7 @@ mjModel* load_model(const std::string& path) {
       message.pop_back();
     }
     for (char& c : message) c = c == '\n' ? ' ' : c;
-    const bool missing = !std::filesystem::is_regular_file(path);
-    throw EnvError((missing ? "model file '" + path + "' does not exist or is not a file"
-                            : "cannot load model '" + path + "'") +
-                   ": MuJoCo says: " + message);
+    throw EnvError("cannot load model '" + path + "': MuJoCo says: " + message);
   }
   return model;
 }
@@ -120,7 +138,11 @@ StepResult Environment::step(const std::vector<double>& action) {
   }
 
   const double x_before = x_last_;
-  for (int k = 0; k < spec_.frame_skip; ++k) mj_step(model_, data_);
+  try {
+    for (int k = 0; k < spec_.frame_skip; ++k) mj_step(model_, data_);
+  } catch (const EnvError& e) {  // from the error handler: name the model
+    throw EnvError("model '" + model_path_ + "': " + e.what());
+  }
   mj_rnePostConstraint(model_, data_);
   const double x_after = x_position();
   x_last_ = x_after;

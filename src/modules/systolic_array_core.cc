@@ -17,15 +17,30 @@ uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n
   return fold_cycles(array, m, ceil_div(k, array.rows) * ceil_div(n, array.cols));
 }
 
+namespace {
+
+// a·b + c, refused when it does not fit the 64-bit cycle counter.
+uint64_t checked_mul_add(int64_t a, int64_t b, int64_t c) {
+  int64_t product = 0, sum = 0;
+  if (__builtin_mul_overflow(a, b, &product) || __builtin_add_overflow(product, c, &sum)) {
+    throw std::invalid_argument(
+        "GEMM too large: its cycle count does not fit in 64 bits (allowed: M times the "
+        "folds below about 9.2e18)");
+  }
+  return static_cast<uint64_t>(sum);
+}
+
+}  // namespace
+
 uint64_t fold_cycles(const ArrayShape& array, int64_t m, int64_t folds) {
   if (m <= 0 || folds <= 0) return 0;
   const int64_t stream = m + array.rows + array.cols - 2;
   if (array.double_buffer && array.pipelined_folds && m >= array.rows) {
     const int64_t period = std::max<int64_t>(m, 2 * array.rows + array.cols - 2);
-    return static_cast<uint64_t>(array.rows + (folds - 1) * period + stream);
+    return checked_mul_add(folds - 1, period, array.rows + stream);
   }
-  if (array.double_buffer) return static_cast<uint64_t>(array.rows + folds * stream);
-  return static_cast<uint64_t>(folds * (array.rows + stream));
+  if (array.double_buffer) return checked_mul_add(folds, stream, array.rows);
+  return checked_mul_add(folds, array.rows + stream, 0);
 }
 
 uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n, int head) {

@@ -17,6 +17,27 @@ std::vector<int> actor_sizes(int obs, const std::vector<int>& hidden, int act) {
 
 }  // namespace
 
+Agent::Memory Agent::memory(const Td3Config& config, int obs_dim, int act_dim) {
+  constexpr double kFloat = sizeof(float);
+  Memory m;
+  m.replay = double(config.replay_capacity) * (2.0 * obs_dim + act_dim + 2) * kFloat;
+  // Each Dense: w, b, their gradients and two optimizer states (6 copies of the parameters),
+  // and y and delta for a batch. The critic has two heads; every network has a target copy.
+  auto stack = [&](int in, int out) {
+    double bytes = 0;
+    std::vector<int> sizes = {in};
+    sizes.insert(sizes.end(), config.hidden.begin(), config.hidden.end());
+    sizes.push_back(out);
+    for (size_t l = 1; l < sizes.size(); ++l) {
+      const double params = (double(sizes[l - 1]) + 1) * sizes[l];
+      bytes += (6 * params + 2.0 * config.batch_size * sizes[l]) * kFloat;
+    }
+    return bytes;
+  };
+  m.networks = 2 * (stack(obs_dim, act_dim) + 2 * stack(obs_dim + act_dim, 1));
+  return m;
+}
+
 Agent::Agent(const Td3Config& config, int obs_dim, int act_dim, float max_action, uint64_t seed)
     : config_(config),
       obs_dim_(obs_dim),

@@ -78,6 +78,14 @@ class Agent {
  public:
   Agent(const Td3Config& config, int obs_dim, int act_dim, float max_action, uint64_t seed);
 
+  // What an agent of `config` allocates, in bytes, before it is built (an upper bound: every
+  // layer's parameters, gradients and optimizer state in the four networks, a batch of
+  // activations per layer, and the replay buffer).
+  struct Memory {
+    double replay = 0, networks = 0;
+  };
+  static Memory memory(const Td3Config& config, int obs_dim, int act_dim);
+
   // Where the ops run (the SystemC controller, or null for the direct executor); not owned.
   void set_executor(Executor* executor);
 

@@ -1,9 +1,11 @@
-# .npy files (numpy's format), for checkpoints and the PyTorch cross-check.
-add_library(td3sim_npy npy.cc)
+# Durable files and run-directory locks; .npy files (numpy's format), for checkpoints and the
+# PyTorch cross-check.
+add_library(td3sim_npy files.cc npy.cc)
 target_include_directories(td3sim_npy PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(td3sim_npy PRIVATE td3sim_options)
 
 add_library(td3sim_top
+  checkpoint.cc
   config.cc
   dse.cc
   estimate_child.cc

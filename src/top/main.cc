@@ -130,34 +130,47 @@ std::atomic<bool> g_stop{false};
 
 int run_learning(const ConfigOptions& options, const std::string& resume_dir, bool force) {
   Config config;
-  std::string dir;
+  RunDir dir;
   if (!resume_dir.empty()) {
-    // The run's own effective config, with this command line's overrides (e.g. --steps).
-    ConfigOptions resumed = options;
-    resumed.config_path = (fs::path(resume_dir) / "config.yaml").string();
+    std::error_code ec;
+    if (!fs::is_regular_file(fs::path(resume_dir) / "config.yaml", ec)) {
+      throw ConfigError("--resume " + resume_dir +
+                        ": not a run directory (allowed: a directory that `td3sim run` wrote, "
+                        "with its config.yaml)");
+    }
+    dir = {resume_dir, std::make_unique<RunDirLock>(resume_dir)};
+    // The run's own effective config, with this command line's overrides (e.g. --steps), which
+    // may change its budget but not what it computes. The checkpoint is verified against it
+    // before anything is written (config.yaml included).
+    ConfigOptions stored = options, resumed = options;
+    stored.config_path = resumed.config_path = (fs::path(resume_dir) / "config.yaml").string();
+    stored.sets.clear();
+    stored.overrides.clear();
+    stored.env = stored.variant = stored.hw = "";
     config = resumed.load();
     config.out_dir = resume_dir;
-    dir = resume_dir;
-    write_file_atomic((fs::path(dir) / "config.yaml").string(), to_yaml(config));
+    check_resume_config(stored.load(), config);
+    check_memory(config);
   } else {
     config = options.load();
     env::Environment::make(config.env);  // a bad model fails before any output
+    check_memory(config);
     dir = prepare_run_dir(config, "run", force);
   }
   spdlog::info("run: env {}, model {}, {} steps, seed {}, run directory {}", config.env.name,
-               config.run.model, config.run.steps, config.seed, dir);
+               config.run.model, config.run.steps, config.seed, dir.path);
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
   TrainOptions train_options;
   train_options.resume = !resume_dir.empty();
   train_options.stop = &g_stop;
-  const bool finished = train(config, dir, train_options);
+  const bool finished = train(config, dir.path, train_options);
   if (!finished) {
     std::printf("stopped; checkpoint in %s/checkpoint; resume with: td3sim run --resume %s\n",
-                dir.c_str(), dir.c_str());
+                dir.path.c_str(), dir.path.c_str());
     return 130;
   }
-  std::printf("finished; results in %s\n", dir.c_str());
+  std::printf("finished; results in %s\n", dir.path.c_str());
   return 0;
 }
 
@@ -176,9 +189,10 @@ int list_envs() {
 int run_rollout(const ConfigOptions& options, bool force) {
   const Config config = options.load();
   const auto env = env::Environment::make(config.env);  // a bad model fails before any output
-  const std::string dir = prepare_run_dir(config, "rollout", force);
+  const RunDir dir = prepare_run_dir(config, "rollout", force);
   spdlog::info("rollout: env {}, policy {}, {} episodes, seed {}, run directory {}",
-               config.env.name, config.rollout.policy, config.rollout.episodes, config.seed, dir);
+               config.env.name, config.rollout.policy, config.rollout.episodes, config.seed,
+               dir.path);
   const std::vector<EpisodeResult> episodes = rollout(config, *env);
   double sum = 0.0;
   for (const EpisodeResult& r : episodes) {
@@ -187,7 +201,7 @@ int run_rollout(const ConfigOptions& options, bool force) {
     sum += r.episode_return;
   }
   std::printf("mean return %.3f over %zu episodes\n", sum / episodes.size(), episodes.size());
-  const std::string csv = (fs::path(dir) / "rollout.csv").string();
+  const std::string csv = (fs::path(dir.path) / "rollout.csv").string();
   write_file_atomic(csv, rollout_csv(episodes));
   std::printf("wrote %s\n", csv.c_str());
   return 0;
@@ -304,10 +318,12 @@ int run_sweep_command(const std::string& file, int jobs) {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   const SweepResult r = run_sweep(sweep, jobs, self, g_stop);
-  std::printf("sweep %s: %d finished now, %d already done, %d stopped, %d failed; runs in %s\n",
-              sweep.name.c_str(), r.done, r.skipped, r.stopped, r.failed, sweep.out.c_str());
+  std::printf(
+      "sweep %s: %d finished now, %d already done, %d stopped, %d failed, %d in use elsewhere; "
+      "runs in %s\n",
+      sweep.name.c_str(), r.done, r.skipped, r.stopped, r.failed, r.busy, sweep.out.c_str());
   if (r.failed > 0) return 1;
-  return r.stopped > 0 || g_stop ? 130 : 0;
+  return r.stopped > 0 || r.busy > 0 || g_stop ? 130 : 0;
 }
 
 int run_report(const std::string& runs, const std::string& out, const std::string& paper,
@@ -530,6 +546,14 @@ int sc_main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {  // a module's parameters that cannot work
     std::fprintf(stderr, "td3sim: error: %s\n", e.what());
     return 2;
+  } catch (const td3sim::RunDirInUse& e) {
+    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "td3sim: error: out of memory (lower td3.replay_capacity, td3.hidden or "
+                 "td3.batch_size)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "td3sim: internal error: %s\n", e.what());
     return 1;

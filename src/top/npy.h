@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace td3sim {
@@ -14,7 +15,15 @@ struct NpyArray {
   std::vector<T> data;
 };
 
-// T: float or double. Throws std::runtime_error naming the file on any I/O problem.
+// T: float or double. The bytes of a .npy file holding `data` with `shape`.
+template <class T>
+std::string npy_bytes(const T* data, const std::vector<int64_t>& shape);
+// Parses the bytes of a .npy file; throws std::runtime_error naming `name` when they are not a
+// well-formed C-order array of T whose data is exactly as long as its shape says.
+template <class T>
+NpyArray<T> parse_npy(std::string_view bytes, const std::string& name);
+
+// The same through a file, written durably (files.h); errors name the file.
 template <class T>
 void write_npy(const std::string& path, const T* data, const std::vector<int64_t>& shape);
 template <class T>

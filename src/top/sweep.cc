@@ -14,6 +14,9 @@
 #include <thread>
 #include <vector>
 
+#include "top/checkpoint.h"
+#include "top/files.h"
+
 namespace td3sim {
 
 namespace fs = std::filesystem;
@@ -45,7 +48,7 @@ std::vector<std::string> arguments(const SweepConfig& s, const Task& t) {
   std::vector<std::string> a = {"td3sim", "--log-level", "warn", "run"};
   const std::string steps = std::to_string(s.steps);
   const std::string episodes = "run.episodes=" + std::to_string(s.episodes);
-  if (fs::exists(t.dir / "checkpoint" / "manifest.json")) {
+  if (has_checkpoint(t.dir.string())) {
     a.insert(a.end(), {"--resume", t.dir.string(), "--steps", steps, "--set", episodes});
     return a;
   }
@@ -101,6 +104,13 @@ SweepResult run_sweep(const SweepConfig& sweep, int jobs, const std::string& bin
         t.log = out / "logs" / (env + "_" + variant + "_seed" + std::to_string(seed) + ".log");
         if (finished(sweep, t.dir)) {
           ++result.skipped;
+        } else if (const pid_t holder = RunDirLock::holder(t.dir.string()); holder != 0) {
+          // Still written by another process (a child of a sweep killed with -9, say): its
+          // lock would refuse a second writer, so leave it to that process.
+          ++result.busy;
+          std::fprintf(stderr, "sweep: %s is in use by another process%s; skipped\n",
+                       t.label().c_str(),
+                       holder > 0 ? (" (pid " + std::to_string(holder) + ")").c_str() : "");
         } else {
           queue.push_back(t);
         }

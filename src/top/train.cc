@@ -12,7 +12,8 @@
 #include <stdexcept>
 
 #include "td3/agent.h"
-#include "top/npy.h"
+#include "top/checkpoint.h"
+#include "top/files.h"
 #include "top/run_dir.h"
 #include "top/td3lite_top.h"
 
@@ -93,6 +94,10 @@ std::string trace_path(const Config& c, const fs::path& run_dir) {
   return (fs::path("traces") / (run_dir.filename().string() + ".vcd")).string();
 }
 
+constexpr const char* kMetricsHeader = "episode,step,return,length,terminated,truncated\n";
+constexpr const char* kEvalHeader =
+    "step,mean_return,std_return,min_return,max_return,mean_length\n";
+
 std::string cycles_header() {
   std::string h = "step,total";
   for (const std::string& name : IterationTime::phase_names()) h += "," + name;
@@ -139,10 +144,8 @@ class Trainer {
     if (options.resume) {
       load_checkpoint();
     } else {
-      write_file_atomic((dir_ / "metrics.csv").string(),
-                        "episode,step,return,length,terminated,truncated\n");
-      write_file_atomic((dir_ / "eval.csv").string(),
-                        "step,mean_return,std_return,min_return,max_return,mean_length\n");
+      write_file_atomic((dir_ / "metrics.csv").string(), kMetricsHeader);
+      write_file_atomic((dir_ / "eval.csv").string(), kEvalHeader);
       if (top_) write_file_atomic((dir_ / "cycles.csv").string(), cycles_header());
       obs_ = to_float(env_->reset(config_.seed));
       evaluate();
@@ -249,10 +252,9 @@ class Trainer {
     best_eval_ = std::max(best_eval_, mean);
   }
 
+  // Checked, not synced: a checkpoint syncs the rows it counts, and a resume cuts the rest.
   void append(const char* file, const std::string& row) {
-    std::ofstream out(dir_ / file, std::ios::app);
-    out << row;
-    if (!out) throw std::runtime_error("cannot append to '" + (dir_ / file).string() + "'");
+    append_file((dir_ / file).string(), row);
   }
 
   void show_progress(double seconds, int64_t steps_done) {
@@ -296,21 +298,6 @@ class Trainer {
 
   // ---- checkpoints ---------------------------------------------------------------------------
 
-  template <class T>
-  static void save_matrix(const fs::path& dir, const std::string& name, const td3::Mat<T>& m,
-                          json& files) {
-    write_npy<T>((dir / (name + ".npy")).string(), m.data(), {m.rows(), m.cols()});
-    files.push_back(name + ".npy");
-  }
-
-  template <class T>
-  static void load_matrix(const fs::path& dir, const std::string& name, td3::Mat<T>& m) {
-    const NpyArray<T> a = read_npy<T>((dir / (name + ".npy")).string());
-    if (a.shape.size() != 2) throw std::runtime_error(name + ".npy: expected a matrix");
-    m.resize(a.shape[0], a.shape[1]);
-    std::copy(a.data.begin(), a.data.end(), m.data());
-  }
-
   template <class Fn>
   void for_each_layer(Fn&& fn) {
     auto stack_layers = [](td3::Stack<float>& s) {
@@ -328,46 +315,51 @@ class Trainer {
     }
   }
 
+  // Every matrix of a layer, by the suffix of its file name, with the parameter whose shape it
+  // has. Optimizer states are allocated at their first update, so they may also be empty.
+  struct Matrix {
+    const char* suffix;
+    td3::Mat<float>* m;
+    const td3::Mat<float>* shape_of;
+  };
+  static std::vector<Matrix> matrices(td3::Dense<float>& d) {
+    return {{"_w", &d.w, &d.w},
+            {"_b", &d.b, &d.b},
+            {"_w_state1", &d.w_state1, &d.w},
+            {"_w_state2", &d.w_state2, &d.w},
+            {"_b_state1", &d.b_state1, &d.b},
+            {"_b_state2", &d.b_state2, &d.b}};
+  }
+
+  std::vector<const char*> csv_files() const {
+    std::vector<const char*> files = {"metrics.csv", "eval.csv"};
+    if (top_) files.push_back("cycles.csv");
+    return files;
+  }
+
   void save_checkpoint() {
-    const fs::path final_dir = dir_ / "checkpoint";
-    const fs::path tmp = dir_ / "checkpoint.tmp";
-    fs::remove_all(tmp);
-    fs::create_directories(tmp);
-    json files = json::array();
+    // The rows the checkpoint counts must be on disk before it is.
+    for (const char* f : csv_files()) fsync_file((dir_ / f).string());
+    CheckpointWriter w(dir_.string());
     for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
-      save_matrix(tmp, name + "_w", d.w, files);
-      save_matrix(tmp, name + "_b", d.b, files);
-      save_matrix(tmp, name + "_w_state1", d.w_state1, files);
-      save_matrix(tmp, name + "_w_state2", d.w_state2, files);
-      save_matrix(tmp, name + "_b_state1", d.b_state1, files);
-      save_matrix(tmp, name + "_b_state2", d.b_state2, files);
+      for (const Matrix& x : matrices(d)) {
+        w.add(name + x.suffix, x.m->data(), {x.m->rows(), x.m->cols()});
+      }
     });
     td3::ReplayBuffer& rb = agent_.replay();
     const int64_t n = rb.size();
-    auto save_rows = [&](const std::string& name, const std::vector<float>& v, int64_t width) {
-      write_npy<float>((tmp / (name + ".npy")).string(), v.data(), {n, width});
-      files.push_back(name + ".npy");
-    };
-    save_rows("replay_s", rb.s(), rb.obs_dim());
-    save_rows("replay_a", rb.a(), rb.act_dim());
-    save_rows("replay_r", rb.r(), 1);
-    save_rows("replay_s2", rb.s2(), rb.obs_dim());
-    save_rows("replay_terminated", rb.terminated(), 1);
-    write_npy<float>((tmp / "obs.npy").string(), obs_.data(), {static_cast<int64_t>(obs_.size())});
-    files.push_back("obs.npy");
-    const env::EnvState es = env_->save_state();
-    auto save_vec = [&](const std::string& name, const std::vector<double>& v) {
-      write_npy<double>((tmp / (name + ".npy")).string(), v.data(),
-                        {static_cast<int64_t>(v.size())});
-      files.push_back(name + ".npy");
-    };
-    save_vec("env_qpos", es.qpos);
-    save_vec("env_qvel", es.qvel);
-    save_vec("env_act", es.act);
-    save_vec("env_qacc_warmstart", es.qacc_warmstart);
+    w.add("replay_s", rb.s().data(), {n, rb.obs_dim()});
+    w.add("replay_a", rb.a().data(), {n, rb.act_dim()});
+    w.add("replay_r", rb.r().data(), {n, 1});
+    w.add("replay_s2", rb.s2().data(), {n, rb.obs_dim()});
+    w.add("replay_terminated", rb.terminated().data(), {n, 1});
+    w.add("obs", obs_.data(), {static_cast<int64_t>(obs_.size())});
+    env::EnvState es = env_->save_state();
+    for (const auto& [name, v] : env_vectors(es)) {
+      w.add(name, v->data(), {static_cast<int64_t>(v->size())});
+    }
 
     json m;
-    m["format"] = "td3sim-checkpoint-1";
     m["step"] = step_;
     m["episode"] = episode_;
     m["episode_return"] = episode_return_;
@@ -394,86 +386,140 @@ class Trainer {
                 {"x_last", es.x_last},
                 {"episode_step", es.episode_step},
                 {"rng", es.rng}};
-    m["files"] = files;
-    // Doubles go through JSON as their exact 17-digit text.
-    std::ofstream(tmp / "manifest.json") << m.dump(2) << "\n";
-
-    const fs::path old = dir_ / "checkpoint.old";
-    fs::remove_all(old);
-    if (fs::exists(final_dir)) fs::rename(final_dir, old);
-    fs::rename(tmp, final_dir);
-    fs::remove_all(old);
+    w.commit(m);
   }
 
+  static std::vector<std::pair<std::string, std::vector<double>*>> env_vectors(env::EnvState& es) {
+    return {{"env_qpos", &es.qpos},
+            {"env_qvel", &es.qvel},
+            {"env_act", &es.act},
+            {"env_qacc_warmstart", &es.qacc_warmstart}};
+  }
+
+  // Reads the checkpoint into this trainer. Everything is verified (checksums, every shape and
+  // count against this run's config, the CSV files' rows) before anything on disk is touched;
+  // only then are config.yaml written and the CSV files cut back to the checkpoint's rows.
   void load_checkpoint() {
-    const fs::path dir = dir_ / "checkpoint";
-    std::ifstream in(dir / "manifest.json");
-    if (!in) throw ConfigError("--resume: '" + dir.string() + "/manifest.json' not found");
-    const json m = json::parse(in);
-    if (m.value("format", "") != "td3sim-checkpoint-1") {
-      throw ConfigError("--resume: '" + dir.string() + "' is not a td3sim checkpoint");
+    const Checkpoint c = Checkpoint::load(dir_.string());
+    try {
+      restore(c);
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const std::exception& e) {  // a value of the wrong type or form
+      c.refuse(e.what());
     }
+    for (const auto& [file, rows] : csv_rows_) truncate_csv(dir_ / file, rows);
+    write_file_atomic((dir_ / "config.yaml").string(), to_yaml(config_));
+  }
+
+  void restore(const Checkpoint& c) {
+    constexpr int64_t kMax = std::numeric_limits<int64_t>::max();
     for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
-      load_matrix(dir, name + "_w", d.w);
-      load_matrix(dir, name + "_b", d.b);
-      load_matrix(dir, name + "_w_state1", d.w_state1);
-      load_matrix(dir, name + "_w_state2", d.w_state2);
-      load_matrix(dir, name + "_b_state1", d.b_state1);
-      load_matrix(dir, name + "_b_state2", d.b_state2);
+      for (const Matrix& x : matrices(d)) {
+        const std::vector<int64_t> shape = {x.shape_of->rows(), x.shape_of->cols()};
+        const bool state = x.m != x.shape_of;
+        const std::vector<float> v = c.array<float>(name + x.suffix, shape, state);
+        if (v.empty() && state) {
+          x.m->resize(0, 0);
+        } else {
+          x.m->resize(shape[0], shape[1]);
+          std::copy(v.begin(), v.end(), x.m->data());
+        }
+      }
     });
     td3::ReplayBuffer& rb = agent_.replay();
-    auto load_rows = [&](const std::string& name, std::vector<float>& v) {
-      const NpyArray<float> a = read_npy<float>((dir / (name + ".npy")).string());
-      std::copy(a.data.begin(), a.data.end(), v.begin());
+    const int64_t size = c.integer("agent.replay_size", 0, rb.capacity());
+    const int64_t next = c.integer("agent.replay_next", 0, rb.capacity() - 1);
+    if (size < rb.capacity() && next != size) {
+      c.refuse("'agent.replay_next' is " + std::to_string(next) + " in a replay buffer holding " +
+               std::to_string(size) + " transitions (allowed: equal while it is not full)");
+    }
+    auto load_rows = [&](const std::string& name, std::vector<float>& v, int64_t width) {
+      const std::vector<float> rows = c.array<float>(name, {size, width});
+      std::copy(rows.begin(), rows.end(), v.begin());
     };
-    load_rows("replay_s", rb.s());
-    load_rows("replay_a", rb.a());
-    load_rows("replay_r", rb.r());
-    load_rows("replay_s2", rb.s2());
-    load_rows("replay_terminated", rb.terminated());
-    rb.set_fill(m["agent"]["replay_size"], m["agent"]["replay_next"]);
-    obs_ = read_npy<float>((dir / "obs.npy").string()).data;
+    load_rows("replay_s", rb.s(), rb.obs_dim());
+    load_rows("replay_a", rb.a(), rb.act_dim());
+    load_rows("replay_r", rb.r(), 1);
+    load_rows("replay_s2", rb.s2(), rb.obs_dim());
+    load_rows("replay_terminated", rb.terminated(), 1);
+    rb.set_fill(static_cast<int>(size), static_cast<int>(next));
+    obs_ = c.array<float>("obs", {env_->spec().obs_dim});
 
-    env::EnvState es;
-    es.qpos = read_npy<double>((dir / "env_qpos.npy").string()).data;
-    es.qvel = read_npy<double>((dir / "env_qvel.npy").string()).data;
-    es.act = read_npy<double>((dir / "env_act.npy").string()).data;
-    es.qacc_warmstart = read_npy<double>((dir / "env_qacc_warmstart.npy").string()).data;
-    es.time = m["env"]["time"];
-    es.x_last = m["env"]["x_last"];
-    es.episode_step = m["env"]["episode_step"];
-    es.rng = m["env"]["rng"];
+    env::EnvState es = env_->save_state();  // its vectors have the model's sizes
+    for (const auto& [name, v] : env_vectors(es)) {
+      *v = c.array<double>(name, {static_cast<int64_t>(v->size())});
+    }
+    es.time = c.number("env.time");
+    es.x_last = c.number("env.x_last");
+    es.episode_step =
+        static_cast<int>(c.integer("env.episode_step", 0, config_.env.max_episode_steps));
+    es.rng = c.text("env.rng");
     env_->restore_state(es);
 
-    agent_.set_iterations(m["agent"]["iterations"]);
-    agent_.set_optimizer_steps(m["agent"]["actor_steps"], m["agent"]["critic_steps"]);
-    agent_.rounding_rng().set_state(m["agent"]["rounding_rng"]);
+    agent_.set_iterations(c.integer("agent.iterations", 0, kMax));
+    agent_.set_optimizer_steps(c.integer("agent.actor_steps", 0, kMax),
+                               c.integer("agent.critic_steps", 0, kMax));
+    agent_.rounding_rng().set_state(c.text("agent.rounding_rng"));
     const auto sources = agent_.random_sources();
-    for (size_t i = 0; i < sources.size(); ++i) {
-      sources[i]->restore(m["agent"]["random_sources"][i].get<std::string>());
+    const json& saved = c.value("agent.random_sources");
+    if (!saved.is_array() || saved.size() != sources.size()) {
+      c.refuse("'agent.random_sources' does not hold " + std::to_string(sources.size()) +
+               " states (the checkpoint does not fit this run's config)");
     }
-    step_ = m["step"];
-    episode_ = m["episode"];
-    episode_return_ = m["episode_return"];
-    episode_length_ = m["episode_length"];
-    last_return_ = m["last_return"];
-    max_train_return_ = or_minus_infinity(m["max_train_return"]);
-    best_eval_ = or_minus_infinity(m["best_eval"]);
-    last_eval_ = m["last_eval"];
-    metrics_rows_ = m["metrics_rows"];
-    eval_rows_ = m["eval_rows"];
-    truncate_csv(dir_ / "metrics.csv", metrics_rows_);
-    truncate_csv(dir_ / "eval.csv", eval_rows_);
+    for (size_t i = 0; i < sources.size(); ++i) sources[i]->restore(saved[i].get<std::string>());
+    step_ = c.integer("step", 0, kMax);
+    episode_ = c.integer("episode", 0, kMax);
+    episode_return_ = c.number("episode_return");
+    episode_length_ =
+        static_cast<int>(c.integer("episode_length", 0, config_.env.max_episode_steps));
+    last_return_ = c.number("last_return");
+    max_train_return_ = c.number("max_train_return");
+    best_eval_ = c.number("best_eval");
+    last_eval_ = c.number("last_eval");
+    metrics_rows_ = c.integer("metrics_rows", 0, kMax);
+    eval_rows_ = c.integer("eval_rows", 0, kMax);
+    csv_rows_ = {{"metrics.csv", metrics_rows_}, {"eval.csv", eval_rows_}};
     if (top_) {
-      if (!m.contains("accelerator")) {
+      if (!c.has("accelerator")) {
         throw ConfigError(
             "--resume: the checkpoint was written by --model functional; resume it "
             "with --model functional");
       }
-      top_->restore(m["accelerator"]);
-      cycles_rows_ = m["cycles_rows"];
-      truncate_csv(dir_ / "cycles.csv", cycles_rows_);
+      top_->restore(c.value("accelerator"));
+      cycles_rows_ = c.integer("cycles_rows", 0, kMax);
+      csv_rows_.push_back({"cycles.csv", cycles_rows_});
     }
+    for (const auto& [file, rows] : csv_rows_) check_csv(file, rows);
+  }
+
+  // A CSV file that holds its header and at least the `rows` data rows a checkpoint counted.
+  void check_csv(const std::string& file, int64_t rows) const {
+    const fs::path path = dir_ / file;
+    std::ifstream in(path);
+    std::string line;
+    if (!in || !std::getline(in, line)) {
+      throw ConfigError("--resume: " + path.string() +
+                        " is missing or empty (the checkpoint counts " + std::to_string(rows) +
+                        " rows of it; restore the file to resume)");
+    }
+    if (line + "\n" != header_of(file)) {
+      throw ConfigError("--resume: " + path.string() + " does not start with its header '" +
+                        header_of(file).substr(0, header_of(file).size() - 1) + "'");
+    }
+    int64_t n = 0;
+    while (n < rows && std::getline(in, line)) ++n;
+    if (n < rows) {
+      throw ConfigError("--resume: " + path.string() + " holds " + std::to_string(n) +
+                        " rows, the checkpoint counts " + std::to_string(rows) +
+                        " (the file was cut short; restore it to resume)");
+    }
+  }
+
+  std::string header_of(const std::string& file) const {
+    if (file == "metrics.csv") return kMetricsHeader;
+    if (file == "eval.csv") return kEvalHeader;
+    return cycles_header();
   }
 
   Config config_;
@@ -482,6 +528,7 @@ class Trainer {
   td3::Agent agent_;
   std::unique_ptr<Td3liteTop> top_;  // --model systemc
   std::vector<float> obs_;
+  std::vector<std::pair<std::string, int64_t>> csv_rows_;  // a resumed checkpoint's row counts
   int64_t step_ = 0, episode_ = 0, metrics_rows_ = 0, eval_rows_ = 0, cycles_rows_ = 0;
   int64_t first_episode_ = 0;  // episodes ended before this session (the ETA's rate)
   double episode_return_ = 0.0;
@@ -493,12 +540,47 @@ class Trainer {
 
 }  // namespace
 
+namespace {
+
+// This machine's available memory in bytes (Linux's MemAvailable; 0 when unknown).
+double available_memory() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kib = 0;
+  while (in >> key >> kib) {
+    if (key == "MemAvailable:") return kib * 1024;
+    in.ignore(256, '\n');
+  }
+  return 0;
+}
+
+std::string gib(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f GiB", bytes / (1024.0 * 1024 * 1024));
+  return buf;
+}
+
+}  // namespace
+
+void check_memory(const Config& config) {
+  const env::EnvSpec& spec = env::env_spec(config.env.name);
+  const td3::Agent::Memory need = td3::Agent::memory(config.td3, spec.obs_dim, spec.act_dim);
+  const double have = available_memory();
+  if (have <= 0 || need.replay + need.networks <= have) return;
+  const bool replay = need.replay >= need.networks;
+  throw ConfigError("the agent needs " + gib(need.replay + need.networks) + " (replay buffer " +
+                    gib(need.replay) + ", networks " + gib(need.networks) + "), this machine has " +
+                    gib(have) + " available (lower " +
+                    (replay ? "td3.replay_capacity" : "td3.hidden or td3.batch_size") + ")");
+}
+
 bool train(const Config& config, const std::string& run_dir, const TrainOptions& options) {
   Trainer trainer(config, run_dir);
   return trainer.run(options);
 }
 
 json estimate(const Config& config, int64_t iterations, int64_t fill) {
+  check_memory(config);
   Config c = config;
   c.td3.start_steps = static_cast<int>(fill);
   std::unique_ptr<env::Environment> env = env::Environment::make(c.env);

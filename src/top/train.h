@@ -27,6 +27,11 @@ struct TrainOptions {
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM: checkpoint and return
 };
 
+// Refuses (ConfigError) a config whose agent needs more memory than this machine has available
+// now (MemAvailable), naming the key to lower. estimate() calls it first; `td3sim run` calls it
+// before it creates the run directory.
+void check_memory(const Config& config);
+
 // Returns true when the run reached config.run.steps, false when it was stopped.
 bool train(const Config& config, const std::string& run_dir, const TrainOptions& options);
 

@@ -49,9 +49,10 @@ inline void expect_same_results(const std::filesystem::path& a, const std::files
   EXPECT_GT(compared, 40);
   auto manifest = [&](const std::filesystem::path& p) {
     nlohmann::json m = nlohmann::json::parse(read(p / "checkpoint" / "manifest.json"));
-    if (!same_model) {
-      m.erase("accelerator");
-      m.erase("cycles_rows");
+    if (!same_model) {  // what only the SystemC model's run has, and the checksum over it
+      m["state"].erase("accelerator");
+      m["state"].erase("cycles_rows");
+      m.erase("checksum");
     }
     return m;
   };

@@ -98,7 +98,8 @@ TEST(Run, ResumeAfterSigintIsBitExact) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   shell("timeout -s INT " + std::to_string(seconds / 2) + " " + TD3SIM_BINARY +
         " --log-level warn " + tiny(stopped, steps) + " 2>/dev/null");
-  const auto manifest = nlohmann::json::parse(read(stopped / "checkpoint" / "manifest.json"));
+  const auto manifest =
+      nlohmann::json::parse(read(stopped / "checkpoint" / "manifest.json"))["state"];
   ASSERT_LT(manifest["step"].get<int>(), steps) << "the run was not interrupted";
   ASSERT_GT(manifest["step"].get<int>(), 0);
   ASSERT_EQ(run("run --resume " + stopped.string()), 0);

@@ -339,7 +339,8 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
   EXPECT_EQ(summary["train_iterations"], 2100);
   EXPECT_EQ(summary["accelerator"]["training_iterations"], 2100);
   testing_support::expect_same_results(golden, model, /*same_model=*/false);
-  EXPECT_TRUE(json::parse(read(model / "checkpoint" / "manifest.json")).contains("accelerator"));
+  EXPECT_TRUE(
+      json::parse(read(model / "checkpoint" / "manifest.json"))["state"].contains("accelerator"));
   // One cycles.csv row per training iteration; each row's phases add up to its total.
   const Csv cycles = read_csv(model / "cycles.csv");
   EXPECT_EQ(cycles.header,

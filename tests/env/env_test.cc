@@ -500,9 +500,10 @@ TEST(BadInput, MissingModelFileIsNamed) {
     FAIL() << "no error";
   } catch (const EnvError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("model file '/nonexistent/hopper.xml' does not exist"), std::string::npos)
+    EXPECT_NE(msg.find("model file '/nonexistent/hopper.xml' does not exist or is not a regular "
+                       "file"),
+              std::string::npos)
         << msg;
-    EXPECT_NE(msg.find("MuJoCo says: "), std::string::npos) << msg;
   }
 }
 

@@ -1,0 +1,64 @@
+#pragma once
+// Files that survive a crash or a full disk: every write is checked (a short write, a failed
+// fsync or close is an error naming the file), made durable with fsync, and whole files are
+// replaced atomically (a temporary, then a rename, then an fsync of the directory). A run
+// directory is held by one process at a time through an advisory lock.
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace td3sim {
+
+// Writes `bytes` to `path` (created or truncated) and fsyncs it. Throws std::runtime_error
+// naming the file and the system's reason on any failure.
+void write_file_durably(const std::string& path, std::string_view bytes);
+
+// Writes `bytes` to `path` through `path`.tmp, fsync and a rename, then fsyncs the directory:
+// a reader sees the old file or the new one, never a part.
+void write_file_atomic(const std::string& path, std::string_view bytes);
+
+// Appends `bytes` to `path` (created if missing), checked but not synced.
+void append_file(const std::string& path, std::string_view bytes);
+
+// Makes what was written to `path` durable.
+void fsync_file(const std::string& path);
+
+// Makes a rename or a new entry in `dir` durable.
+void fsync_directory(const std::string& dir);
+
+// The whole of `path`; throws std::runtime_error naming it when it cannot be read.
+std::string read_file(const std::string& path);
+
+// 64-bit FNV-1a of `bytes`: a checksum that catches flipped bits and truncation.
+uint64_t fnv1a64(std::string_view bytes);
+
+// Thrown when a run directory is held by another process (the command line turns it into exit
+// code 2, like any bad input).
+class RunDirInUse : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// An exclusive flock(2) on <dir>/.lock, held for the life of the object: a second td3sim
+// process that asks for the same run directory is refused with RunDirInUse, which names the
+// holder's pid. The lock dies with its process, kill -9 included.
+class RunDirLock {
+ public:
+  explicit RunDirLock(const std::string& dir);
+  ~RunDirLock();
+  RunDirLock(const RunDirLock&) = delete;
+  RunDirLock& operator=(const RunDirLock&) = delete;
+
+  // The pid holding <dir>'s lock now; 0 when none does (free or no lock file), -1 when one
+  // does but its pid cannot be read.
+  static pid_t holder(const std::string& dir);
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace td3sim
