@@ -57,6 +57,12 @@ CheckpointWriter::CheckpointWriter(const std::string& run_dir)
   fs::create_directories(tmp_);
 }
 
+CheckpointWriter::~CheckpointWriter() {
+  if (complete_) return;
+  std::error_code ec;
+  fs::remove_all(tmp_, ec);
+}
+
 template <class T>
 void CheckpointWriter::add(const std::string& name, const T* data,
                            const std::vector<int64_t>& shape) {
@@ -71,6 +77,7 @@ void CheckpointWriter::commit(const json& state) {
   // Doubles go through JSON as their exact shortest round-trip text.
   write_file_durably((fs::path(tmp_) / "manifest.json").string(), m.dump(2) + "\n");
   fsync_directory(tmp_);
+  complete_ = true;
 
   const fs::path final_dir = fs::path(run_dir_) / "checkpoint";
   const fs::path old = fs::path(run_dir_) / "checkpoint.old";

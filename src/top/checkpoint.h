@@ -22,6 +22,10 @@ class CheckpointWriter {
  public:
   // Starts a new checkpoint of `run_dir` in <run_dir>/checkpoint.tmp/.
   explicit CheckpointWriter(const std::string& run_dir);
+  // A checkpoint never committed (a write failed) is removed; the last complete one stays.
+  ~CheckpointWriter();
+  CheckpointWriter(const CheckpointWriter&) = delete;
+  CheckpointWriter& operator=(const CheckpointWriter&) = delete;
 
   // Adds `name`.npy; T: float or double.
   template <class T>
@@ -33,6 +37,7 @@ class CheckpointWriter {
  private:
   std::string run_dir_, tmp_;
   nlohmann::json files_ = nlohmann::json::object();
+  bool complete_ = false;  // manifest written: from here on checkpoint.tmp is a whole checkpoint
 };
 
 // A checkpoint read into memory and verified.

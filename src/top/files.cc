@@ -16,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const std::string& what, const std::string& path) {
-  throw std::runtime_error("cannot " + what + " '" + path + "': " + std::strerror(errno));
+  throw FileError("cannot " + what + " '" + path + "': " + std::strerror(errno));
 }
 
 void write_all(int fd, std::string_view bytes, const std::string& path) {
@@ -78,8 +78,13 @@ void fsync_directory(const std::string& dir) {
 
 void write_file_atomic(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp";
-  write_file_durably(tmp, bytes);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename '" + tmp + "' to", path);
+  try {
+    write_file_durably(tmp, bytes);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename '" + tmp + "' to", path);
+  } catch (const FileError&) {
+    ::unlink(tmp.c_str());
+    throw;
+  }
   fsync_directory(fs::path(path).parent_path().string());
 }
 

@@ -13,12 +13,19 @@
 
 namespace td3sim {
 
-// Writes `bytes` to `path` (created or truncated) and fsyncs it. Throws std::runtime_error
-// naming the file and the system's reason on any failure.
+// A file that cannot be read or written (a full disk, a missing directory): names the file and
+// the system's reason. Not bad input, so the command line gives exit code 1.
+class FileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Writes `bytes` to `path` (created or truncated) and fsyncs it. Throws FileError on any
+// failure.
 void write_file_durably(const std::string& path, std::string_view bytes);
 
 // Writes `bytes` to `path` through `path`.tmp, fsync and a rename, then fsyncs the directory:
-// a reader sees the old file or the new one, never a part.
+// a reader sees the old file or the new one, never a part. On failure the temporary is removed.
 void write_file_atomic(const std::string& path, std::string_view bytes);
 
 // Appends `bytes` to `path` (created if missing), checked but not synced.
@@ -30,7 +37,7 @@ void fsync_file(const std::string& path);
 // Makes a rename or a new entry in `dir` durable.
 void fsync_directory(const std::string& dir);
 
-// The whole of `path`; throws std::runtime_error naming it when it cannot be read.
+// The whole of `path`; throws FileError when it cannot be read.
 std::string read_file(const std::string& path);
 
 // 64-bit FNV-1a of `bytes`: a checksum that catches flipped bits and truncation.

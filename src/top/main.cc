@@ -549,6 +549,9 @@ int sc_main(int argc, char** argv) {
   } catch (const td3sim::RunDirInUse& e) {
     std::fprintf(stderr, "td3sim: error: %s\n", e.what());
     return 2;
+  } catch (const td3sim::FileError& e) {  // the machine, not the input: a full disk, say
+    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
+    return 1;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr,
                  "td3sim: error: out of memory (lower td3.replay_capacity, td3.hidden or "
