@@ -56,24 +56,26 @@ void append_file(const std::string& path, std::string_view bytes) {
   write_with_flags(path, bytes, O_APPEND, false);
 }
 
-void fsync_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+namespace {
+
+void fsync_opened(const std::string& path, int flags, const char* what) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
   if (fd < 0) fail("open", path);
   const int rc = ::fsync(fd);
   const int saved = errno;
   ::close(fd);
   errno = saved;
-  if (rc != 0) fail("fsync", path);
+  if (rc != 0) fail(what, path);
+}
+
+}  // namespace
+
+void fsync_file(const std::string& path) {
+  fsync_opened(path, O_RDONLY, "fsync");
 }
 
 void fsync_directory(const std::string& dir) {
-  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) fail("open directory", dir);
-  const int rc = ::fsync(fd);
-  const int saved = errno;
-  ::close(fd);
-  errno = saved;
-  if (rc != 0) fail("fsync directory", dir);
+  fsync_opened(dir.empty() ? "." : dir, O_RDONLY | O_DIRECTORY, "fsync directory");
 }
 
 void write_file_atomic(const std::string& path, std::string_view bytes) {

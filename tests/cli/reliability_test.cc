@@ -49,9 +49,7 @@ void expect_refused(const Outcome& r, const std::string& needle) {
 }
 
 fs::path fresh(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("rel_" + name);
-  fs::remove_all(dir);
-  return dir;
+  return testing_support::fresh_path("rel_" + name);
 }
 
 // A tiny functional run with checkpoints every 100 steps.

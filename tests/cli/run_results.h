@@ -24,6 +24,13 @@ inline std::string capture(const std::string& args, int* code) {
   return out;
 }
 
+// An empty path under the test's temporary directory: TempDir()/<name>, removed if it exists.
+inline std::filesystem::path fresh_path(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / name;
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
 inline std::string read(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};

@@ -25,9 +25,7 @@ using testing_support::capture;
 using testing_support::read;
 
 fs::path fresh(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("systemc_" + name);
-  fs::remove_all(dir);
-  return dir;
+  return testing_support::fresh_path("systemc_" + name);
 }
 
 // A numeric CSV: its header line and its rows.
