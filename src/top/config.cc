@@ -1,5 +1,6 @@
 #include "top/config.h"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -7,55 +8,259 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <set>
+#include <sstream>
 
 namespace td3sim {
 
 namespace fs = std::filesystem;
 
+std::string printable(const std::string& text, size_t max_bytes) {
+  size_t keep = text.size();
+  if (keep > max_bytes) {
+    keep = max_bytes;
+    while (keep > 0 && (static_cast<unsigned char>(text[keep]) & 0xC0) == 0x80) --keep;  // UTF-8
+  }
+  auto byte = [&](size_t i) { return i < keep ? static_cast<unsigned char>(text[i]) : 0; };
+  const char* hex = "0123456789abcdef";
+  std::string out;
+  for (size_t i = 0; i < keep; ++i) {
+    const unsigned char c = byte(i);
+    if (c == 0xC2 && byte(i + 1) >= 0x80 && byte(i + 1) <= 0x9F) {  // U+0080..U+009F, NEL too
+      out += {'\\', 'u', '0', '0', hex[byte(i + 1) >> 4], hex[byte(i + 1) & 15]};
+      ++i;
+    } else if (c == 0xE2 && byte(i + 1) == 0x80 && (byte(i + 2) == 0xA8 || byte(i + 2) == 0xA9)) {
+      out += byte(i + 2) == 0xA8 ? "\\u2028" : "\\u2029";  // line and paragraph separators
+      i += 2;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c < 0x20 || c == 0x7f) {
+      out += {'\\', 'x', hex[c >> 4], hex[c & 15]};
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return keep < text.size() ? out + "..." : out;
+}
+
+ConfigError::ConfigError(const std::string& message)
+    : std::runtime_error(printable(message, std::string::npos)) {}
+
+std::string path_problem(const std::string& path) {
+  const char* rule = " (allowed: file names of at most 255 bytes, paths of at most 4095)";
+  if (path.find('\0') != std::string::npos) return std::string("contains a NUL byte") + rule;
+  if (path.size() > 4095) return std::string("path longer than 4095 bytes") + rule;
+  for (size_t start = 0; start <= path.size();) {
+    const size_t slash = std::min(path.find('/', start), path.size());
+    if (slash - start > 255) return std::string("file name longer than 255 bytes") + rule;
+    start = slash + 1;
+  }
+  return "";
+}
+
 namespace {
 
-// ---- where each part of the composed tree came from ---------------------------------------
+// ---- strict YAML: one document, named keys, each once, bounded nesting ----------------------
 
-class Origins {
- public:
-  void set(const std::string& key_path, std::string source, bool is_file) {
-    sources_[key_path] = {std::move(source), is_file};
+// "name:line" for a node read from a file; just `name` for a command-line value.
+std::string place(const std::string& name, bool is_file, const YAML::Node& node) {
+  if (!is_file || node.Mark().line < 0) return name;
+  return name + ":" + std::to_string(node.Mark().line + 1);
+}
+
+std::string scalar_text(const YAML::Node& node) {
+  if (node.IsScalar()) return "'" + printable(node.Scalar()) + "'";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a section";
+  return "an empty value";
+}
+
+// `values`: how many values were seen so far; aliases count each time they are used, so that a
+// few lines of anchors cannot stand for billions of values.
+void check_tree(const YAML::Node& node, const std::string& name, bool is_file, int depth,
+                size_t& values) {
+  if (++values > kMaxYamlValues) {
+    throw ConfigError(name + ": more than " + std::to_string(kMaxYamlValues) +
+                      " YAML values, aliases counted each time they are used (allowed: at most " +
+                      std::to_string(kMaxYamlValues) + ")");
   }
-
-  // "file:line" for keys read from a file, the option text for command-line overrides.
-  std::string of(const std::string& key_path, const YAML::Node& node) const {
-    std::string best;
-    for (const auto& [prefix, entry] : sources_) {
-      const bool covers = prefix.empty() || key_path == prefix ||
-                          key_path.compare(0, prefix.size() + 1, prefix + ".") == 0;
-      if (covers && prefix.size() >= best.size()) best = prefix;
-    }
-    const Entry& e = sources_.at(best);
-    if (e.is_file && node.IsDefined() && node.Mark().line >= 0) {
-      return e.source + ":" + std::to_string(node.Mark().line + 1);
-    }
-    return e.source;
+  if (!node.IsMap() && !node.IsSequence()) return;
+  if (depth > kMaxYamlDepth) {
+    throw ConfigError(place(name, is_file, node) + ": YAML nested deeper than " +
+                      std::to_string(kMaxYamlDepth) + " levels (allowed: at most " +
+                      std::to_string(kMaxYamlDepth) + ")");
   }
+  if (node.IsSequence()) {
+    for (const YAML::Node& item : node) check_tree(item, name, is_file, depth + 1, values);
+    return;
+  }
+  std::map<std::string, YAML::Node> seen;
+  for (const auto& entry : node) {
+    if (!entry.first.IsScalar()) {
+      throw ConfigError(place(name, is_file, entry.first) + ": a key must be a name, not " +
+                        scalar_text(entry.first));
+    }
+    const auto [first, fresh] = seen.emplace(entry.first.Scalar(), entry.first);
+    if (!fresh) {
+      throw ConfigError(place(name, is_file, entry.first) + ": duplicate key '" +
+                        printable(entry.first.Scalar()) + "' (first at " +
+                        place(name, is_file, first->second) + "; allowed: each key once)");
+    }
+    check_tree(entry.second, name, is_file, depth + 1, values);
+  }
+}
 
- private:
-  struct Entry {
-    std::string source;
-    bool is_file;
-  };
-  std::map<std::string, Entry> sources_;
+// Parses `text`, the contents of `name` (a file, or a command-line value), strictly.
+YAML::Node parse_yaml(const std::string& text, const std::string& name, bool is_file) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::DeepRecursion&) {  // yaml-cpp's own guard, far deeper than ours
+    throw ConfigError(name + ": YAML nested deeper than " + std::to_string(kMaxYamlDepth) +
+                      " levels (allowed: at most " + std::to_string(kMaxYamlDepth) + ")");
+  } catch (const YAML::ParserException& e) {
+    if (!is_file) throw ConfigError(name + ": malformed value '" + printable(text) + "': " + e.msg);
+    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                      std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
+  }
+  if (documents.size() > 1) {
+    throw ConfigError(name + ": more than one YAML document (allowed: one)");
+  }
+  const YAML::Node node = documents.empty() ? YAML::Node() : documents[0];
+  size_t values = 0;
+  check_tree(node, name, is_file, 1, values);
+  return node;
+}
+
+// A YAML file whose top is a map (an empty file: an empty map). `kind` names it in messages
+// ("config file"); `wanted_by`, if set, says who named it.
+YAML::Node load_file(const std::string& path, const std::string& kind,
+                     const std::string& wanted_by) {
+  const std::string by = wanted_by.empty() ? "" : " (included by " + wanted_by + ")";
+  if (const std::string problem = path_problem(path); !problem.empty()) {
+    throw ConfigError(printable(path, 40) + ": " + problem + by);
+  }
+  std::error_code ec;
+  std::ifstream in;
+  if (fs::is_regular_file(path, ec)) in.open(path, std::ios::binary);
+  if (!in.is_open()) throw ConfigError(path + ": cannot open " + kind + by);
+  std::stringstream text;
+  text << in.rdbuf();
+  YAML::Node node = parse_yaml(text.str(), path, true);
+  if (!node.IsNull() && !node.IsMap()) {
+    throw ConfigError(path + ": expected a map of keys at the top, got " + scalar_text(node));
+  }
+  return node.IsNull() ? YAML::Node(YAML::NodeType::Map) : node;
+}
+
+// ---- the composed tree: every key keeps where it was written -------------------------------
+
+// Where a key was written: a file and line, or the command-line option that set it.
+struct Origin {
+  std::string source;  // a file's path, or the option as the user wrote it
+  int line = 0;        // 1-based line in `source`; 0: not a file
+
+  std::string text() const { return line > 0 ? source + ":" + std::to_string(line) : source; }
+  // Where `node`, read from the same source, is: its own line in a file.
+  std::string at(const YAML::Node& node) const {
+    if (line == 0 || node.Mark().line < 0) return text();
+    return source + ":" + std::to_string(node.Mark().line + 1);
+  }
 };
+
+// One key of the composed config: a section of keys, or a value (a YAML scalar, list or null).
+struct Item {
+  std::string name;
+  Origin origin;
+  bool is_section = false;
+  // A value's YAML; held by pointer, as assigning a YAML::Node writes through to what it refers to.
+  std::shared_ptr<const YAML::Node> node;
+  std::vector<Item> keys;  // a section's keys, in the order written
+
+  const YAML::Node& value() const {
+    static const YAML::Node section(YAML::NodeType::Map);  // what messages call "a section"
+    return node ? *node : section;
+  }
+  const Item* find(const std::string& key) const {
+    for (const Item& k : keys) {
+      if (k.name == key) return &k;
+    }
+    return nullptr;
+  }
+  Item* find(const std::string& key) {
+    return const_cast<Item*>(static_cast<const Item*>(this)->find(key));
+  }
+  // Sets key `item.name` to `item`, replacing what was there.
+  void set(Item item) {
+    if (Item* old = find(item.name)) {
+      *old = std::move(item);
+    } else {
+      keys.push_back(std::move(item));
+    }
+  }
+};
+
+Item section_at(const std::string& name, const Origin& origin) {
+  Item s;
+  s.name = name;
+  s.origin = origin;
+  s.is_section = true;
+  return s;
+}
+
+// A YAML node as it stands (no includes): maps become sections, anything else a value. `is_file`:
+// the node was read from the file `origin.source`, so each key's origin is its own line.
+Item item_of(const std::string& name, const YAML::Node& node, Origin origin, bool is_file) {
+  if (!node.IsMap()) {
+    Item v;
+    v.name = name;
+    v.origin = std::move(origin);
+    v.node = std::make_shared<const YAML::Node>(node);
+    return v;
+  }
+  Item s = section_at(name, origin);
+  for (const auto& entry : node) {
+    Origin key_origin = origin;
+    if (is_file) key_origin.line = entry.first.Mark().line + 1;
+    s.keys.push_back(item_of(entry.first.Scalar(), entry.second, key_origin, is_file));
+  }
+  return s;
+}
+
+// Writes `over` onto `base`: sections merge key by key, anything else replaces.
+void merge_into(Item& base, Item over) {
+  for (Item& key : over.keys) {
+    Item* b = base.find(key.name);
+    if (b != nullptr && b->is_section && key.is_section) {
+      merge_into(*b, std::move(key));
+    } else {
+      base.set(std::move(key));
+    }
+  }
+}
 
 std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
-std::string scalar_text(const YAML::Node& node) {
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
-  if (node.IsSequence()) return "a list";
-  if (node.IsMap()) return "a section";
-  return "an empty value";
+// The item at `key_path` ("a.b.c"), or the deepest section on the way to it.
+const Item& deepest(const Item& root, const std::string& key_path) {
+  const Item* item = &root;
+  for (size_t start = 0; start < key_path.size();) {
+    const size_t dot = std::min(key_path.find('.', start), key_path.size());
+    const Item* child =
+        item->is_section ? item->find(key_path.substr(start, dot - start)) : nullptr;
+    if (child == nullptr) break;
+    item = child;
+    start = dot + 1;
+  }
+  return *item;
 }
 
 size_t edit_distance(const std::string& a, const std::string& b) {
@@ -92,6 +297,12 @@ struct OneOf {
 struct OneOfInt {
   std::vector<int> allowed;
 };
+
+struct NonEmpty {
+  std::string allowed;  // what the list may hold, for the message
+};
+
+struct FileName {};  // a file or folder name the filesystem can take (path_problem)
 
 std::string describe(double v) {
   if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<int64_t>(v));
@@ -144,20 +355,21 @@ std::string enum_list() {
   return list(names);
 }
 
-// ---- the reader: one YAML map into one struct -----------------------------------------------
+// ---- the reader: one composed section into one struct ---------------------------------------
 
 class Reader {
  public:
-  Reader(const YAML::Node& map, std::string prefix, const Origins& origins)
-      : map_(map), prefix_(std::move(prefix)), origins_(origins) {}
+  Reader(const Item& section, std::string prefix) : section_(section), prefix_(std::move(prefix)) {}
 
   template <class T, class... Checks>
   void field(const char* key, T& value, const Checks&... checks) {
     known_.push_back(key);
-    const YAML::Node node = map_[key];
-    if (!node.IsDefined()) return;
-    current_ = {key, node};
-    parse(node, value);
+    const Item* item = section_.find(key);
+    if (item == nullptr) return;
+    current_ = item;
+    range_.clear();
+    (note_range(checks), ...);
+    parse(item->value(), value);
     (check(value, checks), ...);
   }
 
@@ -165,19 +377,24 @@ class Reader {
   template <class S, class... Args>
   void section(const char* key, S& s, const Args&... args) {
     known_.push_back(key);
-    const YAML::Node node = map_[key];
-    if (!node.IsDefined() || node.IsNull()) return;
-    current_ = {key, node};
-    if (!node.IsMap()) fail(scalar_text(node) + " is not a section", std::string("keys of ") + key);
-    Reader sub(node, join_path(prefix_, key), origins_);
+    const Item* item = section_.find(key);
+    if (item == nullptr || (!item->is_section && item->value().IsNull())) return;
+    current_ = item;
+    if (!item->is_section) {
+      fail(scalar_text(item->value()) + " is not a section", std::string("keys of ") + key);
+    }
+    Reader sub(*item, join_path(prefix_, key));
     visit(sub, s, args...);
     sub.finish();
   }
 
-  // Every key in the map must be one the struct knows.
+  // A key the section may hold without a field here.
+  void allow(const std::string& key) { known_.push_back(key); }
+
+  // Every key in the section must be one the struct knows.
   void finish() const {
-    for (const auto& entry : map_) {
-      const std::string key = entry.first.Scalar();
+    for (const Item& item : section_.keys) {
+      const std::string& key = item.name;
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
       std::string hint;
       size_t best = std::max<size_t>(2, key.size() / 3) + 1;
@@ -185,21 +402,31 @@ class Reader {
         const size_t d = edit_distance(key, k);
         if (d < best) best = d, hint = "did you mean '" + k + "'? ";
       }
-      throw ConfigError(origins_.of(join_path(prefix_, key), entry.first) + ": " +
-                        join_path(prefix_, key) + ": unknown key (" + hint +
-                        "allowed: " + list(known_) + ")");
+      throw ConfigError(item.origin.text() + ": " + join_path(prefix_, printable(key)) +
+                        ": unknown key (" + hint + "allowed: " + list(known_) + ")");
     }
   }
 
  private:
   [[noreturn]] void fail(const std::string& problem, const std::string& allowed) const {
-    const std::string path = join_path(prefix_, current_.key);
-    throw ConfigError(origins_.of(path, current_.node) + ": " + path + ": " + problem +
+    fail_at(current_->value(), problem, allowed);
+  }
+
+  // `node`: the value, or the item of a list, that is wrong.
+  [[noreturn]] void fail_at(const YAML::Node& node, const std::string& problem,
+                            const std::string& allowed) const {
+    const std::string path = join_path(prefix_, current_->name);
+    throw ConfigError(current_->origin.at(node) + ": " + path + ": " + problem +
                       " (allowed: " + allowed + ")");
   }
 
+  // What a number must be, in messages: its range when the field has one.
+  void note_range(const Range& r) { range_ = " from " + describe(r.lo) + " to " + describe(r.hi); }
+  template <class Check>
+  void note_range(const Check&) {}
+
   std::string scalar_or_fail(const YAML::Node& node, const std::string& allowed) const {
-    if (!node.IsScalar()) fail(scalar_text(node) + " is not a single value", allowed);
+    if (!node.IsScalar()) fail_at(node, scalar_text(node) + " is not a single value", allowed);
     return node.Scalar();
   }
 
@@ -212,31 +439,41 @@ class Reader {
     } else if (s == "false" || s == "False" || s == "FALSE") {
       v = false;
     } else {
-      fail("'" + s + "' is not a boolean", "true or false");
+      fail_at(node, "'" + printable(s) + "' is not a boolean", "true or false");
     }
   }
 
   template <class Int>
-  void parse_integer(const YAML::Node& node, Int& v, const char* allowed) const {
+  void parse_integer(const YAML::Node& node, Int& v, const std::string& allowed) const {
     const std::string s = scalar_or_fail(node, allowed);
     const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec == std::errc::result_out_of_range) fail("'" + s + "' is out of range", allowed);
+    if (ec == std::errc::result_out_of_range && end == s.data() + s.size()) {
+      fail_at(node, "'" + printable(s) + "' is out of range", allowed);
+    }
     if (ec != std::errc() || end != s.data() + s.size()) {
-      fail("'" + s + "' is not an integer", allowed);
+      fail_at(node, "'" + printable(s) + "' is not an integer", allowed);
     }
   }
-  void parse(const YAML::Node& node, int& v) const { parse_integer(node, v, "an integer"); }
+  void parse(const YAML::Node& node, int& v) const {
+    parse_integer(node, v, "an integer" + range_);
+  }
   void parse(const YAML::Node& node, uint64_t& v) const {
     parse_integer(node, v, "an integer from 0 to 18446744073709551615");
   }
-  void parse(const YAML::Node& node, int64_t& v) const { parse_integer(node, v, "an integer"); }
+  void parse(const YAML::Node& node, int64_t& v) const {
+    parse_integer(node, v, "an integer" + range_);
+  }
 
-  void parse(const YAML::Node& node, std::vector<int>& v) const {
-    if (!node.IsSequence()) fail(scalar_text(node) + " is not a list", "a list of integers");
+  template <class T>
+  void parse(const YAML::Node& node, std::vector<T>& v) const {
+    if (!node.IsSequence()) {
+      fail_at(node, scalar_text(node) + " is not a list",
+              std::is_same_v<T, std::string> ? "a list of names" : "a list of integers");
+    }
     v.clear();
     for (const YAML::Node& item : node) {
-      int x;
-      parse_integer(item, x, "a list of integers");
+      T x;
+      parse(item, x);
       v.push_back(x);
     }
   }
@@ -250,15 +487,21 @@ class Reader {
         return;
       }
     }
-    fail("'" + s + "' is not a known value", enum_list<E>());
+    fail_at(node, "'" + printable(s) + "' is not a known value", enum_list<E>());
   }
 
   void parse(const YAML::Node& node, double& v) const {
-    const std::string s = scalar_or_fail(node, "a number");
+    const std::string allowed = (range_.empty() ? "a number" : "a number" + range_);
+    const std::string s = scalar_or_fail(node, allowed);
     char* end = nullptr;
     v = std::strtod(s.c_str(), &end);
-    if (s.empty() || end != s.c_str() + s.size()) fail("'" + s + "' is not a number", "a number");
-    if (!std::isfinite(v)) fail("'" + s + "' is not finite", "a finite number");
+    if (s.empty() || end != s.c_str() + s.size()) {
+      fail_at(node, "'" + printable(s) + "' is not a number", allowed);
+    }
+    if (!std::isfinite(v)) {
+      fail_at(node, "'" + printable(s) + "' is not finite",
+              range_.empty() ? "a finite number" : allowed);
+    }
   }
 
   void parse(const YAML::Node& node, std::optional<double>& v) const {
@@ -295,20 +538,37 @@ class Reader {
 
   void check(const std::string& v, const OneOf& one_of) const {
     if (std::find(one_of.allowed.begin(), one_of.allowed.end(), v) == one_of.allowed.end()) {
-      fail("'" + v + "' is not a known value", list(one_of.allowed));
+      fail("'" + printable(v) + "' is not a known value", list(one_of.allowed));
     }
   }
 
-  struct Current {
-    std::string key;
-    YAML::Node node;
-  };
+  void check(const std::vector<std::string>& v, const OneOf& one_of) const {
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (std::find(one_of.allowed.begin(), one_of.allowed.end(), v[i]) == one_of.allowed.end()) {
+        fail_at(current_->value()[i], "'" + printable(v[i]) + "' is not a known value",
+                list(one_of.allowed));
+      }
+    }
+  }
 
-  YAML::Node map_;
+  template <class T>
+  void check(const std::vector<T>& v, const NonEmpty& non_empty) const {
+    if (v.empty()) fail("expected a non-empty list", non_empty.allowed);
+  }
+
+  void check(const std::string& v, const FileName&) const {
+    if (const std::string problem = path_problem(v); !problem.empty()) {
+      throw ConfigError(current_->origin.at(current_->value()) + ": " +
+                        join_path(prefix_, current_->name) + ": '" + printable(v, 40) +
+                        "': " + problem);
+    }
+  }
+
+  const Item& section_;
   std::string prefix_;
-  const Origins& origins_;
   std::vector<std::string> known_;
-  Current current_;
+  const Item* current_ = nullptr;
+  std::string range_;  // " from LO to HI" while reading a field with a Range
 };
 
 // ---- the writer: one struct into YAML -------------------------------------------------------
@@ -369,7 +629,7 @@ const std::vector<std::string>& policy_names() {
 template <class V>
 void visit(V& v, env::EnvConfig& c) {
   v.field("name", c.name, OneOf{env::env_names()});
-  v.field("model", c.model);
+  v.field("model", c.model, FileName{});
   v.field("max_episode_steps", c.max_episode_steps, Range{1, 1e9});
   v.field("reset_noise_scale", c.reset_noise_scale, Range{0, 10});
   v.field("terminate_when_unhealthy", c.terminate_when_unhealthy);
@@ -528,7 +788,7 @@ void visit(V& v, modules::TraceConfig& c) {
   v.field("enabled", c.enabled);
   v.field("first_iteration", c.first_iteration, Range{0, 1e12});
   v.field("iterations", c.iterations, Range{1, 1e9});
-  v.field("path", c.path);
+  v.field("path", c.path, FileName{});
 }
 
 template <class V>
@@ -615,7 +875,7 @@ void visit(V& v, RolloutConfig& c) {
 template <class V>
 void visit(V& v, Config& c) {
   v.field("seed", c.seed);
-  v.field("out_dir", c.out_dir);
+  v.field("out_dir", c.out_dir, FileName{});
   v.section("env", c.env);
   v.section("hw", c.hw);
   v.section("td3", c.td3);
@@ -626,30 +886,98 @@ void visit(V& v, Config& c) {
 
 // ---- loading and composing ------------------------------------------------------------------
 
-YAML::Node load_file(const std::string& path, const std::string& wanted_by) {
-  if (!fs::is_regular_file(path)) {
-    throw ConfigError(path + ": cannot open config file" +
-                      (wanted_by.empty() ? "" : " (included by " + wanted_by + ")"));
-  }
-  try {
-    YAML::Node node = YAML::LoadFile(path);
-    if (!node.IsNull() && !node.IsMap()) {
-      throw ConfigError(path + ": expected a map of keys at the top, got " + scalar_text(node));
-    }
-    return node.IsNull() ? YAML::Node(YAML::NodeType::Map) : node;
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
-  }
+// The keys whose value may be just a file name, short for {include: FILE}.
+bool is_file_key(const std::string& key_path) {
+  return key_path == "env" || key_path == "hw" || key_path == "td3" || key_path == "hw.resources" ||
+         key_path == "hw.energy";
 }
 
-void apply_override(YAML::Node root, const Override& o, Origins& origins) {
-  YAML::Node value;
-  try {
-    value = YAML::Load(o.value);
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(o.source + ": malformed value '" + o.value + "': " + e.msg);
+constexpr int kMaxIncludeDepth = 16;
+
+// Composes config files: any map's `include: FILE` (relative to the file it is written in) is
+// the start that the map's other keys change, maps merging key by key.
+class Composer {
+ public:
+  // Sections whose own includes are dropped, as the command line names their file instead.
+  std::set<std::string> replaced;
+
+  // The map of `file` at `key_path`, its includes resolved; `wanted_by` says who named it.
+  Item compose_file(const std::string& file, const std::string& key_path,
+                    const std::string& wanted_by) {
+    const YAML::Node map = load_file(file, "config file", wanted_by);
+    std::error_code ec;
+    chain_.push_back(fs::absolute(file, ec).lexically_normal().string());
+    Item s = compose_map(map, file, key_path);
+    chain_.pop_back();
+    return s;
   }
+
+ private:
+  Item compose_map(const YAML::Node& map, const std::string& file, const std::string& key_path) {
+    Item out;
+    out.is_section = true;
+    const YAML::Node include = map["include"];
+    if (include.IsDefined() && replaced.count(key_path) == 0) {
+      out = include_of(include, file, key_path, join_path(key_path, "include"));
+    }
+    for (const auto& entry : map) {
+      const std::string name = entry.first.Scalar();
+      if (name == "include") continue;
+      Item key = compose_value(entry.second, file, join_path(key_path, name));
+      key.name = name;
+      key.origin = {file, entry.first.Mark().line + 1};
+      Item* base = out.find(name);
+      if (base != nullptr && base->is_section && key.is_section) {
+        merge_into(*base, std::move(key));
+      } else {
+        out.set(std::move(key));
+      }
+    }
+    return out;
+  }
+
+  Item compose_value(const YAML::Node& node, const std::string& file, const std::string& key_path) {
+    if (node.IsMap()) return compose_map(node, file, key_path);
+    if (node.IsScalar() && is_file_key(key_path)) {
+      if (replaced.count(key_path) != 0) return section_at("", {});
+      return include_of(node, file, key_path, key_path);
+    }
+    return item_of("", node, {file, 0}, false);
+  }
+
+  // The section that `include`, written in `file` as the value of `shown_key`, names.
+  Item include_of(const YAML::Node& include, const std::string& file, const std::string& key_path,
+                  const std::string& shown_key) {
+    const std::string where = place(file, true, include);
+    if (!include.IsScalar()) {
+      throw ConfigError(where + ": " + shown_key + ": " + scalar_text(include) +
+                        " is not a file name (allowed: a file, relative to " + file + ")");
+    }
+    const std::string name = include.Scalar();
+    if (const std::string problem = path_problem(name); !problem.empty()) {
+      throw ConfigError(where + ": " + shown_key + ": '" + printable(name, 40) + "': " + problem);
+    }
+    const std::string target = (fs::path(file).parent_path() / name).lexically_normal().string();
+    std::error_code ec;
+    const std::string absolute = fs::absolute(target, ec).lexically_normal().string();
+    if (std::find(chain_.begin(), chain_.end(), absolute) != chain_.end()) {
+      throw ConfigError(where + ": " + shown_key + ": '" + printable(name) +
+                        "' is already being included, a cycle (allowed: files that do not "
+                        "include themselves)");
+    }
+    if (chain_.size() > kMaxIncludeDepth) {
+      throw ConfigError(where + ": " + shown_key + ": more than " +
+                        std::to_string(kMaxIncludeDepth) + " files included one inside another");
+    }
+    return compose_file(target, key_path,
+                        where + " (" + (key_path.empty() ? "include" : key_path) + ")");
+  }
+
+  std::vector<std::string> chain_;  // the files being composed, outermost first
+};
+
+void apply_override(Item& root, const Override& o) {
+  const YAML::Node value = parse_yaml(o.value, o.source, false);
   std::vector<std::string> parts;
   for (size_t start = 0;;) {
     const size_t dot = o.key_path.find('.', start);
@@ -657,38 +985,37 @@ void apply_override(YAML::Node root, const Override& o, Origins& origins) {
     if (dot == std::string::npos) break;
     start = dot + 1;
   }
-  YAML::Node cur = root;
+  for (const std::string& part : parts) {
+    if (part.empty()) throw ConfigError(o.source + ": empty key in '" + o.key_path + "'");
+    if (part == "include") {
+      throw ConfigError(o.source + ": " + o.key_path +
+                        ": include is not a config key (allowed: a key; `include: FILE` is read "
+                        "in config files)");
+    }
+  }
+  const Origin origin{o.source, 0};
+  Item* cur = &root;
   std::string walked;
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
-    if (parts[i].empty()) throw ConfigError(o.source + ": empty key in '" + o.key_path + "'");
     walked = join_path(walked, parts[i]);
-    YAML::Node next = cur[parts[i]];
-    if (!next.IsDefined() || next.IsNull()) {
-      cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
-      next.reset(cur[parts[i]]);
-    } else if (!next.IsMap()) {
+    Item* next = cur->find(parts[i]);
+    if (next == nullptr || (!next->is_section && next->value().IsNull())) {
+      cur->set(section_at(parts[i], origin));
+      next = cur->find(parts[i]);
+    } else if (!next->is_section) {
       throw ConfigError(o.source + ": " + walked + " is a value, not a section, so '" + o.key_path +
                         "' cannot be set");
     }
-    cur.reset(next);
+    cur = next;
   }
-  if (parts.back().empty()) throw ConfigError(o.source + ": empty key in '" + o.key_path + "'");
-  cur[parts.back()] = value;
-  origins.set(o.key_path, o.source, false);
+  cur->set(item_of(parts.back(), value, origin, false));
 }
 
 // Rules that tie keys together; each names the key it refuses.
-void check_relations(const Config& c, const YAML::Node& root, const Origins& origins) {
+void check_relations(const Config& c, const Item& root) {
   auto refuse = [&](const std::string& path, const std::string& problem) {
-    YAML::Node node = root;
-    for (size_t start = 0; node.IsDefined() && start < path.size();) {
-      const size_t dot = path.find('.', start);
-      const YAML::Node child = node.IsMap() ? node[path.substr(start, dot - start)] : YAML::Node();
-      if (!child.IsDefined()) break;
-      node.reset(child);
-      start = dot == std::string::npos ? path.size() : dot + 1;
-    }
-    throw ConfigError(origins.of(path, node) + ": " + path + ": " + problem);
+    const Item& item = deepest(root, path);
+    throw ConfigError(item.origin.at(item.value()) + ": " + path + ": " + problem);
   };
   const td3::Td3Config& t = c.td3;
   if (t.critic.topology != td3::Topology::separate &&
@@ -730,57 +1057,25 @@ void check_relations(const Config& c, const YAML::Node& root, const Origins& ori
   }
 }
 
-// Writes `over` onto `base`: maps merge key by key, anything else replaces.
-void merge_into(YAML::Node base, const YAML::Node& over, Origins& origins, const std::string& path,
-                const std::string& file) {
-  for (const auto& entry : over) {
-    const std::string name = entry.first.Scalar();
-    if (name == "include") continue;
-    const std::string key_path = path + "." + name;
-    if (entry.second.IsMap() && base[name].IsMap()) {
-      merge_into(base[name], entry.second, origins, key_path, file);
-    } else {
-      base[name] = entry.second;
-      origins.set(key_path, file, true);
+// The names of the configs in <folder> of the shipped configs (the cost tables are not configs).
+std::vector<std::string> shipped_names(const std::string& folder) {
+  std::vector<std::string> names;
+  const fs::path root = default_config_dir() + "/" + folder;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    const fs::path rel = fs::relative(e.path(), root);
+    if (e.path().extension() == ".yaml" && *rel.begin() != "costs") {
+      names.push_back(fs::path(rel).replace_extension().string());
     }
   }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
-// `key: file.yaml`, or `key: {include: file.yaml, other keys...}` whose keys win (maps merge
-// key by key): replaces parent[key] by the file's map (paths relative to `dir`; `replacement`,
-// if set, instead of the named file). The included file may itself start from another with
-// `include:`. Returns the file loaded, or "" when the section names none.
-std::string include_section(YAML::Node& parent, const char* key, const fs::path& dir,
-                            const std::string& parent_file, const std::string& replacement,
-                            Origins& origins, const std::string& path_of_key) {
-  YAML::Node section = parent[key];
-  YAML::Node include = section.IsMap() ? section["include"] : section;
-  std::string file;
-  if (!replacement.empty()) {
-    file = replacement;
-  } else if (include.IsDefined() && include.IsScalar()) {
-    file = (dir / include.Scalar()).lexically_normal().string();
-  }
-  if (file.empty()) return "";
-  const std::string wanted_by = origins.of(path_of_key, include) + " (" + path_of_key + ")";
-  YAML::Node loaded = load_file(file, wanted_by);
-  origins.set(path_of_key, file, true);
-  // A file that starts from another: its own keys win over the one it includes.
-  for (int depth = 0; loaded.IsMap() && loaded["include"].IsDefined(); ++depth) {
-    if (depth == 16) throw ConfigError(file + ": include: more than 16 levels (a cycle?)");
-    const YAML::Node inner = loaded["include"];
-    if (!inner.IsScalar()) throw ConfigError(file + ": include: must name a file");
-    const std::string base_file =
-        (fs::path(file).parent_path() / inner.Scalar()).lexically_normal().string();
-    YAML::Node base = load_file(base_file, file + " (include)");
-    origins.set(path_of_key, base_file, true);
-    merge_into(base, loaded, origins, path_of_key, file);
-    loaded = base;
-    file = base_file;
-  }
-  if (section.IsMap()) merge_into(loaded, section, origins, path_of_key, parent_file);
-  parent[key] = loaded;
-  return file;
+// A value as one line of YAML (lists and maps in flow style), as the command line takes it.
+std::string yaml_text(const YAML::Node& node) {
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
 }
 
 }  // namespace
@@ -794,29 +1089,34 @@ std::string default_config_path() {
 
 Config load_config(const std::string& path, const std::vector<Override>& overrides,
                    const Includes& includes) {
-  Origins origins;
-  YAML::Node root = load_file(path, "");
-  origins.set("", path, true);
-  const fs::path dir = fs::path(path).parent_path();
-  const std::pair<const char*, const std::string&> keys[] = {
+  const std::pair<const char*, const std::string&> named[] = {
       {"env", includes.env}, {"hw", includes.hw}, {"td3", includes.td3}};
-  for (const auto& [key, replacement] : keys) {
-    const std::string file = include_section(root, key, dir, path, replacement, origins, key);
-    // The hardware config's cost tables may live in files of their own, beside it.
-    if (std::string(key) == "hw" && root["hw"].IsMap()) {
-      const fs::path hw_dir = file.empty() ? dir : fs::path(file).parent_path();
-      YAML::Node hw = root["hw"];
-      for (const char* table : {"resources", "energy"}) {
-        include_section(hw, table, hw_dir, file.empty() ? path : file, "", origins,
-                        std::string("hw.") + table);
-      }
-      root["hw"] = hw;
+  Composer composer;
+  for (const auto& [key, file] : named) {
+    if (!file.empty()) composer.replaced.insert(key);
+  }
+  Item root = composer.compose_file(path, "", "");
+  root.origin = {path, 0};
+  // A file named on the command line starts the section; the keys the configs write win.
+  composer.replaced.clear();
+  for (const auto& [key, file] : named) {
+    if (file.empty()) continue;
+    Item section = composer.compose_file(file, key, "");
+    section.name = key;
+    section.origin = {file, 0};
+    Item* written = root.find(key);
+    if (written != nullptr && written->is_section) {
+      section.origin = written->origin;
+      merge_into(section, std::move(*written));
+      *written = std::move(section);
+    } else {
+      root.set(std::move(section));
     }
   }
-  for (const Override& o : overrides) apply_override(root, o, origins);
+  for (const Override& o : overrides) apply_override(root, o);
 
   Config config;
-  Reader reader(root, "", origins);
+  Reader reader(root, "");
   visit(reader, config);
   reader.finish();
   // The array count a multiplier budget buys, and the stored value width, follow the numerics.
@@ -839,13 +1139,32 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
        {&config.hw.weight_buffer, &config.hw.intermediate_buffer, &config.hw.gradient_buffer}) {
     b->value_bits = pe.kind == numerics::Kind::fp32 ? 32 : pe.mantissa_bits + 1;
   }
-  check_relations(config, root, origins);
+  check_relations(config, root);
 
   // Fill the defaults that depend on other keys, so the written config is fully resolved.
   const env::EnvSpec& spec = env::env_spec(config.env.name);
   if (config.env.model.empty()) config.env.model = spec.model_file;
   if (!config.env.reset_noise_scale) config.env.reset_noise_scale = spec.reset_noise_scale;
   return config;
+}
+
+std::string find_named_config(const std::string& run_config, const std::string& folder,
+                              const std::string& name, const std::string& source) {
+  const fs::path beside = fs::path(run_config).parent_path() / folder / (name + ".yaml");
+  const std::string shipped = default_config_dir() + "/" + folder + "/" + name + ".yaml";
+  for (const std::string& path : {beside.string(), shipped}) {
+    if (const std::string problem = path_problem(path); !problem.empty()) {
+      throw ConfigError(source + ": " + problem);
+    }
+  }
+  std::error_code ec;
+  if (fs::is_regular_file(beside, ec)) return beside.string();
+  if (fs::is_regular_file(shipped, ec)) return shipped;
+  const std::string what = folder == "td3"  ? "variant"
+                           : folder == "hw" ? "accelerator config"
+                                            : "environment config";
+  throw ConfigError(source + ": no such " + what + " (allowed: " + list(shipped_names(folder)) +
+                    ")");
 }
 
 std::string to_yaml(const Config& config) {
@@ -858,89 +1177,182 @@ std::string to_yaml(const Config& config) {
   return std::string("# td3sim effective config: every key, fully resolved\n") + out.c_str() + "\n";
 }
 
-}  // namespace td3sim
+// ---- sweep and DSE files --------------------------------------------------------------------
 
-namespace td3sim {
+struct KeyFile::Tree {
+  Item root;
+};
+
+KeyFile::KeyFile(const std::string& path, const std::string& kind, std::vector<std::string> known)
+    : path_(path), tree_(std::make_unique<Tree>()) {
+  tree_->root = item_of("", load_file(path, kind, ""), {path, 0}, true);
+  Reader reader(tree_->root, "");
+  for (const std::string& key : known) reader.allow(key);
+  reader.finish();
+}
+
+KeyFile::~KeyFile() = default;
+
+bool KeyFile::has(const char* key) const {
+  return tree_->root.find(key) != nullptr;
+}
+
+std::string KeyFile::where(const char* key) const {
+  const Item* item = tree_->root.find(key);
+  return item != nullptr ? item->origin.text() : path_;
+}
+
+std::string KeyFile::text(const char* key, const std::string& fallback) const {
+  std::string v = fallback;
+  Reader(tree_->root, "").field(key, v);
+  return v;
+}
+
+std::string KeyFile::choice(const char* key, const std::vector<std::string>& allowed,
+                            const std::string& fallback) const {
+  std::string v = fallback;
+  Reader(tree_->root, "").field(key, v, OneOf{allowed});
+  return v;
+}
+
+std::string KeyFile::file_name(const char* key, const std::string& fallback) const {
+  std::string v = fallback;
+  Reader(tree_->root, "").field(key, v, FileName{});
+  return v;
+}
+
+int64_t KeyFile::integer(const char* key, int64_t lo, int64_t hi) const {
+  if (!has(key)) {
+    throw ConfigError(path_ + ": " + key + ": missing (allowed: an integer from " +
+                      std::to_string(lo) + " to " + std::to_string(hi) + ")");
+  }
+  return integer(key, lo, hi, 0);
+}
+
+int64_t KeyFile::integer(const char* key, int64_t lo, int64_t hi, int64_t fallback) const {
+  int64_t v = fallback;
+  Reader(tree_->root, "").field(key, v, Range{static_cast<double>(lo), static_cast<double>(hi)});
+  return v;
+}
+
+std::vector<std::string> KeyFile::names(const char* key,
+                                        const std::vector<std::string>& allowed) const {
+  const NonEmpty non_empty{allowed.empty() ? std::string("names") : list(allowed)};
+  if (!has(key))
+    throw ConfigError(path_ + ": " + key + ": missing (allowed: a list of " + non_empty.allowed +
+                      ")");
+  std::vector<std::string> v;
+  Reader reader(tree_->root, "");
+  if (allowed.empty()) {
+    reader.field(key, v, non_empty);
+  } else {
+    reader.field(key, v, non_empty, OneOf{allowed});
+  }
+  return v;
+}
+
+std::vector<uint64_t> KeyFile::unsigned_integers(const char* key) const {
+  const NonEmpty non_empty{"integers from 0 to 18446744073709551615"};
+  if (!has(key))
+    throw ConfigError(path_ + ": " + key + ": missing (allowed: a list of " + non_empty.allowed +
+                      ")");
+  std::vector<uint64_t> v;
+  Reader(tree_->root, "").field(key, v, non_empty);
+  return v;
+}
+
+namespace {
+
+void flatten(const Item& section, const std::string& prefix, std::vector<Override>& out) {
+  for (const Item& key : section.keys) {
+    const std::string path = join_path(prefix, key.name);
+    if (key.is_section) {
+      flatten(key, path, out);
+    } else {
+      out.push_back({path, yaml_text(key.value()), key.origin.at(key.value())});
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<Override> KeyFile::settings(const char* key) const {
+  const Item* item = tree_->root.find(key);
+  if (item == nullptr) return {};
+  if (!item->is_section) {
+    throw ConfigError(item->origin.text() + ": " + key + ": " + scalar_text(item->value()) +
+                      " is not a section (allowed: KEY: VALUE, config keys and their values)");
+  }
+  std::vector<Override> out;
+  flatten(*item, "", out);
+  return out;
+}
+
+std::vector<KeyFile::Axis> KeyFile::lists(const char* key) const {
+  const Item* item = tree_->root.find(key);
+  const char* allowed = " (allowed: KEY: [values], config keys and the values they take)";
+  if (item == nullptr || !item->is_section || item->keys.empty()) {
+    throw ConfigError((item != nullptr ? item->origin.text() : path_) + ": " + key + ": " +
+                      (item == nullptr ? std::string("missing") : "expected a non-empty map") +
+                      allowed);
+  }
+  std::vector<Axis> axes;
+  for (const Item& axis : item->keys) {
+    const YAML::Node& values = axis.value();
+    if (axis.is_section || !values.IsSequence() || values.size() == 0) {
+      throw ConfigError(axis.origin.text() + ": " + key + "." + printable(axis.name) +
+                        ": expected a non-empty list of values, not " +
+                        (axis.is_section ? std::string("a section") : scalar_text(values)));
+    }
+    Axis a{axis.name, {}, axis.origin.text()};
+    for (const YAML::Node& v : values) a.values.push_back(yaml_text(v));
+    axes.push_back(std::move(a));
+  }
+  return axes;
+}
 
 SweepConfig load_sweep(const std::string& path) {
-  const YAML::Node root = load_file(path, "");
-  auto scalar = [&](const char* key) { return root[key].IsDefined() && root[key].IsScalar(); };
-  auto where = [&](const YAML::Node& n) {
-    return path + (n.IsDefined() && n.Mark().line >= 0 ? ":" + std::to_string(n.Mark().line + 1)
-                                                       : std::string());
-  };
-  const std::vector<std::string> known = {"name",     "envs",   "variants", "seeds", "steps",
-                                          "episodes", "config", "set",      "out"};
-  for (const auto& entry : root) {
-    const std::string key = entry.first.Scalar();
-    if (std::find(known.begin(), known.end(), key) == known.end()) {
-      throw ConfigError(where(entry.first) + ": " + key +
-                        ": unknown key (allowed: name, envs, variants, seeds, steps, episodes, "
-                        "config, set, out)");
-    }
-  }
-  auto names_of = [&](const char* key, const std::vector<std::string>& allowed) {
-    const YAML::Node n = root[key];
-    if (!n.IsDefined() || !n.IsSequence() || n.size() == 0) {
-      throw ConfigError(where(n.IsDefined() ? n : root) + ": " + key +
-                        ": expected a non-empty list (allowed: " +
-                        (allowed.empty() ? std::string("values") : list(allowed)) + ")");
-    }
-    std::vector<std::string> out;
-    for (const YAML::Node& item : n) {
-      const std::string v = item.IsScalar() ? item.Scalar() : scalar_text(item);
-      if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-        throw ConfigError(where(item) + ": " + key + ": '" + v +
-                          "' is not a known value (allowed: " + list(allowed) + ")");
-      }
-      out.push_back(v);
-    }
-    return out;
-  };
+  const KeyFile f(
+      path, "sweep file",
+      {"name", "envs", "variants", "seeds", "steps", "episodes", "config", "set", "out"});
+  constexpr int64_t kMaxSteps = 1000000000000;  // run.steps's range
   SweepConfig c;
-  c.name = scalar("name") ? root["name"].Scalar() : fs::path(path).stem().string();
-  c.envs = names_of("envs", env::env_names());
-  std::vector<std::string> variants;
-  for (const auto& e : fs::directory_iterator(default_config_dir() + "/td3")) {
-    if (e.path().extension() == ".yaml") variants.push_back(e.path().stem().string());
+  c.name = f.file_name("name", fs::path(path).stem().string());
+  c.envs = f.names("envs", env::env_names());
+  c.variants = f.names("variants", shipped_names("td3"));
+  c.seeds = f.unsigned_integers("seeds");
+  c.steps = f.integer("steps", 1, kMaxSteps);
+  c.episodes = f.integer("episodes", 1, kMaxSteps, 0);
+  if (f.has("config")) {
+    c.config =
+        (fs::path(path).parent_path() / f.file_name("config", "")).lexically_normal().string();
   }
-  std::sort(variants.begin(), variants.end());
-  c.variants = names_of("variants", variants);
-  for (const std::string& s : names_of("seeds", {})) {
-    char* end = nullptr;
-    const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || s[0] == '-') {
-      throw ConfigError(where(root["seeds"]) + ": seeds: '" + s +
-                        "' is not a seed (allowed: integers 0 to 2^64-1)");
-    }
-    c.seeds.push_back(v);
-  }
-  const auto count = [&](const char* key) {
-    const YAML::Node n = root[key];
-    char* end = nullptr;
-    const long long v = scalar(key) ? std::strtoll(n.Scalar().c_str(), &end, 10) : 0;
-    if (!scalar(key) || *end != '\0' || v < 1) {
-      throw ConfigError(where(n.IsDefined() ? n : root) + ": " + key + ": " +
-                        (n.IsDefined() ? scalar_text(n) : std::string("missing")) +
-                        " (allowed: an integer >= 1)");
-    }
-    return static_cast<int64_t>(v);
-  };
-  c.steps = count("steps");
-  if (root["episodes"].IsDefined()) c.episodes = count("episodes");
-  if (scalar("config")) {
-    c.config = (fs::path(path).parent_path() / root["config"].Scalar()).lexically_normal().string();
-  }
-  if (const YAML::Node set = root["set"]; set.IsDefined()) {
-    if (!set.IsMap()) {
-      throw ConfigError(where(set) +
-                        ": set: expected a map of KEY: VALUE (config keys for every run)");
-    }
-    for (const auto& entry : set) {
-      c.set.emplace_back(entry.first.Scalar(), YAML::Dump(entry.second));
+  const std::vector<Override> set = f.settings("set");
+  for (const Override& o : set) c.set.emplace_back(o.key_path, o.value);
+  c.out = f.file_name("out", "runs/sweeps/" + c.name);
+
+  // Each (env, variant)'s runs load this config, as `td3sim run` will load it.
+  const std::string run_config = c.config.empty() ? default_config_path() : c.config;
+  std::vector<Override> overrides = {
+      {"run.steps", std::to_string(c.steps), f.where("steps")},
+      {"run.episodes", std::to_string(c.episodes), f.where("episodes")}};
+  overrides.insert(overrides.end(), set.begin(), set.end());
+  for (const std::string& env : c.envs) {
+    for (const std::string& variant : c.variants) {
+      try {
+        Includes includes;
+        includes.env =
+            find_named_config(run_config, "envs", env, f.where("envs") + ": envs: '" + env + "'");
+        includes.td3 = find_named_config(run_config, "td3", variant,
+                                         f.where("variants") + ": variants: '" + variant + "'");
+        load_config(run_config, overrides, includes);
+      } catch (const ConfigError& e) {
+        const std::string message = e.what();
+        if (message.rfind(path + ":", 0) == 0) throw;
+        throw ConfigError(path + ": the runs of " + env + " with " + variant + ": " + message);
+      }
     }
   }
-  c.out = scalar("out") ? root["out"].Scalar() : "runs/sweeps/" + c.name;
   return c;
 }
 

@@ -2,12 +2,18 @@
 // The run configuration: YAML read and validated in one place (config.cc) into the plain
 // per-module structs below. A run config composes an environment config (`env: envs/X.yaml`)
 // and a hardware config (`hw: hw/Y.yaml`), both resolved against the run config's folder;
-// `--set a.b.c=value` then overrides any key. Bad input throws ConfigError with one line that
-// names the source (file and line, or the command-line option), the key path, the value and
-// what is allowed.
+// `--set a.b.c=value` then overrides any key. Any map in a config file may start from another
+// file with `include: FILE` (relative to the file it is written in); its own keys win, maps merge
+// key by key. Bad input throws ConfigError with one line that names the source (the file and line
+// where the key is written, or the command-line option), the key path, the value and what is
+// allowed.
+//
+// Every YAML file and --set value is read strictly: one document, each key once in a map, keys
+// that are names, at most kMaxYamlDepth levels of nesting and kMaxYamlValues values.
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,10 +32,27 @@
 
 namespace td3sim {
 
+// Bad input. The message stays one line: control characters in it (a newline in a value) are
+// written as escapes (\n), as printable() writes them.
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ConfigError(const std::string& message);
 };
+
+// The deepest nesting of maps and lists a YAML file or value may have, and the most values it
+// may hold (each use of an alias counted).
+constexpr int kMaxYamlDepth = 64;
+constexpr size_t kMaxYamlValues = 100000;
+
+// `text` fit for a one-line message: control characters and Unicode line separators escaped
+// (\n, \t, \x01, \u0085, \u2028), and cut to its first `max_bytes` bytes followed by "..."
+// when longer.
+std::string printable(const std::string& text, size_t max_bytes = 80);
+
+// Why the filesystem would refuse `path` ("file name longer than 255 bytes", "path longer than
+// 4095 bytes", "contains a NUL byte"), or "" when it would not; checked before any file access so
+// that a bad name is bad input, not an internal error.
+std::string path_problem(const std::string& path);
 
 // The host's side of a full iteration (configs/hw/*.yaml, key host).
 struct HostConfig {
@@ -104,6 +127,12 @@ struct Includes {
 Config load_config(const std::string& path, const std::vector<Override>& overrides = {},
                    const Includes& includes = {});
 
+// The file that --env, --variant or --hw NAME stands for: <folder>/NAME.yaml beside the run
+// config `run_config`, else in the shipped configs (folder: envs, td3 or hw). ConfigError
+// "<source>: no such ... (allowed: the shipped names)" when neither exists.
+std::string find_named_config(const std::string& run_config, const std::string& folder,
+                              const std::string& name, const std::string& source);
+
 // `td3sim sweep FILE`: variants × environments × seeds, each a `td3sim run` of `steps` steps
 // (configs/sweeps/*.yaml).
 struct SweepConfig {
@@ -118,8 +147,47 @@ struct SweepConfig {
   std::string out;  // where the runs go; empty: runs/sweeps/<name>
 };
 
-// Loads and checks a sweep file (ConfigError naming file:line, key, value and what is allowed).
+// Loads and checks a sweep file (ConfigError naming file:line, key, value and what is allowed),
+// and loads every (env, variant)'s effective config as its runs will, so that a bad `set:` key
+// or `config:` file fails here.
 SweepConfig load_sweep(const std::string& path);
+
+// A small YAML file of top-level keys (sweep and DSE files), read as strictly as run configs and
+// with the same messages: only the keys `known`, and each getter checks its key's type and what
+// is allowed, naming file:line, key and value.
+class KeyFile {
+ public:
+  // `kind` names the file in messages ("sweep file").
+  KeyFile(const std::string& path, const std::string& kind, std::vector<std::string> known);
+  ~KeyFile();
+
+  const std::string& path() const { return path_; }
+  bool has(const char* key) const;
+  std::string where(const char* key) const;  // file:line of the key; the file when absent
+  std::string text(const char* key, const std::string& fallback) const;
+  std::string choice(const char* key, const std::vector<std::string>& allowed,
+                     const std::string& fallback) const;
+  std::string file_name(const char* key, const std::string& fallback) const;  // path_problem
+  int64_t integer(const char* key, int64_t lo, int64_t hi) const;             // required
+  int64_t integer(const char* key, int64_t lo, int64_t hi, int64_t fallback) const;
+  // A required non-empty list; `allowed` empty: any text.
+  std::vector<std::string> names(const char* key, const std::vector<std::string>& allowed) const;
+  std::vector<uint64_t> unsigned_integers(const char* key) const;  // a required non-empty list
+  // KEY: VALUE config settings (nested maps give dotted keys), each with its file:line as source.
+  std::vector<Override> settings(const char* key) const;
+  // KEY: [values] (a required non-empty map of non-empty lists), values as YAML text.
+  struct Axis {
+    std::string key;
+    std::vector<std::string> values;
+    std::string where;
+  };
+  std::vector<Axis> lists(const char* key) const;
+
+ private:
+  struct Tree;
+  std::string path_;
+  std::unique_ptr<Tree> tree_;
+};
 
 // The effective, fully resolved config as YAML (written into every run directory); loading
 // it again gives the same Config.

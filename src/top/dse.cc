@@ -1,12 +1,8 @@
 #include "top/dse.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "top/config.h"
 #include "top/estimate_child.h"
@@ -19,64 +15,73 @@ using json = nlohmann::json;
 
 namespace {
 
+constexpr int64_t kMaxIterations = 1000000000;  // estimate -n
+constexpr size_t kMaxPoints = 10000;
+
+// "k1,k2": the keys one grid axis sets together (an empty key stays, for load_config to refuse).
 std::vector<std::string> split_keys(const std::string& keys) {
   std::vector<std::string> out;
-  std::stringstream in(keys);
-  for (std::string k; std::getline(in, k, ',');) out.push_back(k);
-  return out;
+  for (size_t start = 0;;) {
+    const size_t comma = keys.find(',', start);
+    out.push_back(keys.substr(start, comma - start));
+    if (comma == std::string::npos) return out;
+    start = comma + 1;
+  }
 }
 
 }  // namespace
 
 DseConfig load_dse(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot open DSE file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": malformed YAML: " + e.what());
-  }
-  auto text = [&](const char* key, const std::string& fallback) {
-    const YAML::Node n = root[key];
-    return n.IsDefined() && n.IsScalar() ? n.Scalar() : fallback;
-  };
-  for (const auto& entry : root) {
-    const std::string k = entry.first.Scalar();
-    if (k != "name" && k != "env" && k != "variant" && k != "hw" && k != "iterations" &&
-        k != "set" && k != "grid" && k != "out") {
-      throw ConfigError(path + ":" + std::to_string(entry.first.Mark().line + 1) + ": " + k +
-                        ": unknown key (allowed: name, env, variant, hw, iterations, set, grid, "
-                        "out)");
-    }
-  }
+  const KeyFile f(path, "DSE file",
+                  {"name", "env", "variant", "hw", "iterations", "set", "grid", "out"});
   DseConfig d;
-  d.name = text("name", fs::path(path).stem().string());
-  d.env = text("env", "hopper");
-  d.variant = text("variant", "bfp12_ts1");
-  d.hw = text("hw", "");
-  d.out = text("out", "reports");
-  const std::string iterations = text("iterations", "20");
-  char* end = nullptr;
-  d.iterations = std::strtoll(iterations.c_str(), &end, 10);
-  if (*end != '\0' || d.iterations < 1) {
-    throw ConfigError(path + ": iterations: '" + iterations + "' (allowed: an integer >= 1)");
-  }
-  if (const YAML::Node set = root["set"]; set.IsDefined() && set.IsMap()) {
-    for (const auto& e : set) d.set.emplace_back(e.first.Scalar(), YAML::Dump(e.second));
-  }
-  const YAML::Node grid = root["grid"];
-  if (!grid.IsDefined() || !grid.IsMap() || grid.size() == 0) {
-    throw ConfigError(path + ": grid: expected a map of KEY: [values] (config keys to explore)");
-  }
-  for (const auto& e : grid) {
-    if (!e.second.IsSequence() || e.second.size() == 0) {
-      throw ConfigError(path + ":" + std::to_string(e.first.Mark().line + 1) + ": grid." +
-                        e.first.Scalar() + ": expected a non-empty list of values");
+  d.name = f.file_name("name", fs::path(path).stem().string());
+  d.env = f.choice("env", env::env_names(), "hopper");
+  d.variant = f.text("variant", "bfp12_ts1");
+  d.hw = f.text("hw", "");
+  d.out = f.file_name("out", "reports");
+  d.iterations = f.integer("iterations", 1, kMaxIterations, 20);
+  const std::vector<Override> set = f.settings("set");
+  for (const Override& o : set) d.set.emplace_back(o.key_path, o.value);
+  const std::vector<KeyFile::Axis> axes = f.lists("grid");
+  size_t points = 1;
+  for (const KeyFile::Axis& a : axes) {
+    points *= a.values.size();
+    if (points > kMaxPoints) {
+      throw ConfigError(a.where + ": grid: more than " + std::to_string(kMaxPoints) +
+                        " points (allowed: at most " + std::to_string(kMaxPoints) +
+                        ", the product of the lists' lengths)");
     }
-    std::vector<std::string> values;
-    for (const auto& v : e.second) values.push_back(YAML::Dump(v));
-    d.grid.emplace_back(e.first.Scalar(), values);
+    d.grid.emplace_back(a.key, a.values);
+  }
+
+  // Every point's config, loaded as its `td3sim estimate` will load it.
+  const std::string run_config = default_config_path();
+  Includes includes;
+  includes.env =
+      find_named_config(run_config, "envs", d.env, f.where("env") + ": env: '" + d.env + "'");
+  includes.td3 = find_named_config(run_config, "td3", d.variant,
+                                   f.where("variant") + ": variant: '" + d.variant + "'");
+  if (!d.hw.empty()) {
+    includes.hw = find_named_config(run_config, "hw", d.hw, f.where("hw") + ": hw: '" + d.hw + "'");
+  }
+  std::vector<size_t> index(axes.size(), 0);
+  for (bool more = true; more;) {
+    std::vector<Override> overrides = set;
+    for (size_t g = 0; g < axes.size(); ++g) {
+      for (const std::string& k : split_keys(axes[g].key)) {
+        overrides.push_back({k, axes[g].values[index[g]], axes[g].where});
+      }
+    }
+    load_config(run_config, overrides, includes);
+    more = false;
+    for (size_t g = axes.size(); g-- > 0;) {
+      if (++index[g] < axes[g].values.size()) {
+        more = true;
+        break;
+      }
+      index[g] = 0;
+    }
   }
   return d;
 }

@@ -114,7 +114,7 @@ TEST_F(ConfigTest, BadSweepFilesNameTheProblem) {
                 .find(":4: variants: 'bfp13' is not a known value (allowed: bfp10, bfp11"),
             std::string::npos);
   EXPECT_NE(error_of_sweep("envs: [hopper]\nvariants: [td3_ori]\nseeds: [0]\nsteps: -3\n")
-                .find("steps: '-3' (allowed: an integer >= 1)"),
+                .find(":4: steps: -3 is out of range (allowed: 1 to 1000000000000)"),
             std::string::npos);
   EXPECT_NE(error_of_sweep(base + "variants: [td3_ori]\nsteps_per_run: 5\n")
                 .find("steps_per_run: unknown key"),
@@ -221,14 +221,16 @@ TEST_F(ConfigTest, UnknownKeyFromTheCommandLineNamesTheOption) {
 TEST_F(ConfigTest, WrongTypeIsNamed) {
   EXPECT_EQ(error_of(write("run.yaml", "env:\n  max_episode_steps: lots\n")),
             (dir_ / "run.yaml").string() +
-                ":2: env.max_episode_steps: 'lots' is not an integer (allowed: an integer)");
+                ":2: env.max_episode_steps: 'lots' is not an integer (allowed: an integer from 1 "
+                "to 1000000000)");
   EXPECT_EQ(error_of(write("run.yaml", "seed: -1\n")),
             (dir_ / "run.yaml").string() +
                 ":1: seed: '-1' is not an integer (allowed: an integer from 0 to "
                 "18446744073709551615)");
   EXPECT_EQ(error_of(write("run.yaml", "hw:\n  clock_mhz: [1, 2]\n")),
             (dir_ / "run.yaml").string() +
-                ":2: hw.clock_mhz: a list is not a single value (allowed: a number)");
+                ":2: hw.clock_mhz: a list is not a single value (allowed: a number from 1 to "
+                "2000)");
   EXPECT_EQ(error_of(write("run.yaml", "env:\n  terminate_when_unhealthy: maybe\n")),
             (dir_ / "run.yaml").string() +
                 ":2: env.terminate_when_unhealthy: 'maybe' is not a boolean (allowed: true or "
@@ -246,7 +248,7 @@ TEST_F(ConfigTest, OutOfRangeNumberIsNamed) {
             "--episodes 0: rollout.episodes: 0 is out of range (allowed: 1 to 1000000000)");
   EXPECT_EQ(error_of(write("run.yaml", "hw:\n  clock_mhz: .inf\n")),
             (dir_ / "run.yaml").string() +
-                ":2: hw.clock_mhz: '.inf' is not a number (allowed: a number)");
+                ":2: hw.clock_mhz: '.inf' is not a number (allowed: a number from 1 to 2000)");
 }
 
 TEST_F(ConfigTest, FeedWidthsAtZeroFollowTheWeightBuffersPorts) {
@@ -310,6 +312,285 @@ TEST_F(ConfigTest, MalformedOverridesAreNamed) {
             "--set env..name=ant: empty key in 'env..name'");
   EXPECT_EQ(
       error_of(run, {{"seed", "[1", "--seed [1"}}).rfind("--seed [1: malformed value '[1'", 0), 0u);
+}
+
+// ---- issue 14: input the loader used to take wrongly -----------------------------------------
+
+// Defect 9: a name the filesystem refuses is bad input naming the key, not an internal error.
+TEST_F(ConfigTest, OverlongFileNamesAreRefusedNamingTheKey) {
+  const std::string name(300, 'x');
+  const std::string shown = std::string(40, 'x') + "...";
+  const std::string rule =
+      "file name longer than 255 bytes (allowed: file names of at most 255 bytes, paths of at "
+      "most 4095)";
+  const std::string run = write("run.yaml", "seed: 1\nhw: {include: " + name + ".yaml}\n");
+  EXPECT_EQ(error_of(run), run + ":2: hw.include: '" + shown + "': " + rule);
+  const std::string shorthand = write("short.yaml", "env: " + name + ".yaml\n");
+  EXPECT_EQ(error_of(shorthand), shorthand + ":1: env: '" + shown + "': " + rule);
+  EXPECT_EQ(error_of((dir_ / name).string()),
+            (dir_.string() + "/" + name).substr(0, 40) + "...: " + rule);
+  const std::string empty = write("empty.yaml", "");
+  EXPECT_EQ(error_of(empty, {{"env.model", name, "--set env.model=..."}}),
+            "--set env.model=...: env.model: '" + shown + "': " + rule);
+  EXPECT_EQ(error_of(empty, {{"out_dir", "runs/" + name, "--out ..."}}),
+            "--out ...: out_dir: 'runs/" + std::string(35, 'x') + "...': " + rule);
+  EXPECT_EQ(error_of(empty, {{"trace.path", name, "--set trace.path=..."}}),
+            "--set trace.path=...: trace.path: '" + shown + "': " + rule);
+  try {
+    find_named_config(empty, "td3", name, "--variant " + printable(name, 40));
+    ADD_FAILURE() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "--variant " + shown + ": " + rule);
+  }
+}
+
+// Defect 10: an include inside any section is honoured (relative to the file it is written in),
+// also in a file that starts from another, and one that names no file is refused.
+TEST_F(ConfigTest, IncludesInNestedSectionsAreHonoured) {
+  write("hw/energy.yaml", "static_w: 7\n");
+  write("hw/rows.yaml", "rows: 3\n");
+  write("hw/mine.yaml",
+        "include: fast.yaml\nenergy: {include: energy.yaml, lfsr_word_pj: 2}\n"
+        "array: {include: rows.yaml}\n");
+  const Config c = load_config(write("run.yaml", "hw: hw/mine.yaml\n"));
+  EXPECT_EQ(c.hw.clock_mhz, 300.0);
+  EXPECT_EQ(c.hw.energy.static_w, 7.0);
+  EXPECT_EQ(c.hw.energy.lfsr_word_pj, 2.0);
+  EXPECT_EQ(c.hw.array.shape.rows, 3);
+  write("fmt.yaml", "kind: bfp\nmantissa_bits: 9\n");
+  const Config inline_run = load_config(
+      write("inline.yaml", "td3: {numerics: {forward: {include: fmt.yaml, exponent_bits: 6}}}\n"));
+  EXPECT_EQ(inline_run.td3.numerics.forward.mantissa_bits, 9);
+  EXPECT_EQ(inline_run.td3.numerics.forward.exponent_bits, 6);
+}
+
+TEST_F(ConfigTest, NestedIncludeOfAMissingFileIsRefused) {
+  write("hw/mine.yaml", "include: fast.yaml\nenergy: {include: nope.yaml}\n");
+  const std::string run = write("run.yaml", "hw: hw/mine.yaml\n");
+  EXPECT_EQ(error_of(run), (dir_ / "hw/nope.yaml").string() +
+                               ": cannot open config file (included by " +
+                               (dir_ / "hw/mine.yaml").string() + ":2 (hw.energy))");
+  const std::string beside =
+      write("beside.yaml", "hw:\n  include: hw/fast.yaml\n  energy: {include: absent.yaml}\n");
+  EXPECT_EQ(error_of(beside), (dir_ / "absent.yaml").string() +
+                                  ": cannot open config file (included by " + beside +
+                                  ":3 (hw.energy))");
+  EXPECT_EQ(error_of(write("list.yaml", "hw: {array: {include: [a, b]}}\n")),
+            (dir_ / "list.yaml").string() +
+                ":1: hw.array.include: a list is not a file name (allowed: a file, relative to " +
+                (dir_ / "list.yaml").string() + ")");
+}
+
+TEST_F(ConfigTest, DuplicateKeysAreRefused) {
+  const std::string run = write("run.yaml", "seed: 1\nenv:\n  name: ant\n  name: hopper\n");
+  EXPECT_EQ(error_of(run),
+            run + ":4: duplicate key 'name' (first at " + run + ":3; allowed: each key once)");
+  write("hw/dup.yaml", "clock_mhz: 100\narray: {rows: 2, rows: 4}\n");
+  const std::string hw = (dir_ / "hw/dup.yaml").string();
+  EXPECT_EQ(error_of(write("run.yaml", "hw: hw/dup.yaml\n")),
+            hw + ":2: duplicate key 'rows' (first at " + hw + ":2; allowed: each key once)");
+  EXPECT_EQ(
+      error_of(write("run.yaml", ""), {{"env", "{name: ant, name: hopper}", "--set env=..."}}),
+      "--set env=...: duplicate key 'name' (first at --set env=...; allowed: each key once)");
+}
+
+TEST_F(ConfigTest, ASecondYamlDocumentIsRefused) {
+  for (const char* text : {"seed: 1\n...\nseed: 5\n", "seed: 1\n---\nseed: 5\n", "seed: 1\n---\n",
+                           "seed: 1\n...\ngarbage\n"}) {
+    const std::string run = write("run.yaml", text);
+    EXPECT_EQ(error_of(run), run + ": more than one YAML document (allowed: one)") << text;
+  }
+  EXPECT_EQ(load_config(write("run.yaml", "---\nseed: 4\n...\n")).seed, 4u);
+  EXPECT_EQ(error_of(write("run.yaml", ""), {{"seed", "1\n---\n2", "--seed 1"}}),
+            "--seed 1: more than one YAML document (allowed: one)");
+}
+
+// Defect 11: a key set on the command line, however deep, is blamed on the option.
+TEST_F(ConfigTest, UnknownSectionSetOnTheCommandLineNamesTheOption) {
+  EXPECT_EQ(
+      error_of(write("run.yaml", "seed: 1\n"), {{"bogus.deeper", "1", "--set bogus.deeper=1"}}),
+      "--set bogus.deeper=1: bogus: unknown key (allowed: seed, out_dir, env, hw, td3, run, "
+      "rollout, trace)");
+}
+
+// Defect 11: through a chain of includes, each key is blamed on the file and line it is written
+// in, whichever file of the chain that is.
+TEST_F(ConfigTest, KeysDeepInAnIncludeChainNameTheirFileAndLine) {
+  write("hw/base.yaml", "clock_mhz: 100\narray: {rows: 4}\n");
+  write("hw/mid.yaml", "# the middle\ninclude: base.yaml\narray:\n  count: 2\n  cuont: 3\n");
+  write("hw/top.yaml", "include: mid.yaml\nclock_mhz: 200\n");
+  const std::string run = write("run.yaml", "seed: 1\nhw: hw/top.yaml\n");
+  const std::string mid = (dir_ / "hw/mid.yaml").string();
+  EXPECT_EQ(error_of(run).rfind(mid + ":5: hw.array.cuont: unknown key (did you mean 'count'?", 0),
+            0u)
+      << error_of(run);
+  write("hw/mid.yaml", "include: base.yaml\narray: {count: 2}\n");
+  write("hw/top.yaml", "include: mid.yaml\nclock_mhz: 200\n\nbogus: 1\n");
+  EXPECT_EQ(error_of(run).rfind((dir_ / "hw/top.yaml").string() + ":4: hw.bogus: unknown key", 0),
+            0u)
+      << error_of(run);
+  write("hw/base.yaml", "clock_mhz: 100\narray:\n  rows: many\n");
+  write("hw/top.yaml", "include: mid.yaml\n");
+  EXPECT_EQ(error_of(run), (dir_ / "hw/base.yaml").string() +
+                               ":3: hw.array.rows: 'many' is not an integer (allowed: an integer "
+                               "from 1 to 4096)");
+  // The shipped chain: u50/td3lite.yaml includes bfp12.yaml, which includes base.yaml.
+  const Config u50 = load_config(default_config_path(), {},
+                                 Includes{"", default_config_dir() + "/hw/u50/td3lite.yaml", ""});
+  EXPECT_GT(u50.hw.array.count, 1);
+}
+
+// Defect 12: nesting has a documented limit, and a message that says so.
+TEST_F(ConfigTest, DeepNestingIsRefusedAtTheLimit) {
+  auto nested = [](int depth) {
+    return "seed: " + std::string(depth - 1, '[') + "1" + std::string(depth - 1, ']') + "\n";
+  };
+  for (int depth : {kMaxYamlDepth + 1, 500, 5000}) {
+    const std::string run = write("run.yaml", nested(depth));
+    const std::string msg = error_of(run);
+    EXPECT_EQ(msg.rfind(run, 0), 0u) << msg;
+    EXPECT_NE(msg.find(": YAML nested deeper than 64 levels (allowed: at most 64)"),
+              std::string::npos)
+        << depth << ": " << msg;
+  }
+  // At the limit it is an ordinary value (here the wrong type).
+  EXPECT_NE(error_of(write("run.yaml", nested(kMaxYamlDepth))).find("seed: a list is not"),
+            std::string::npos);
+}
+
+// A few lines of anchors and aliases cannot stand for millions of values, nor an alias for itself.
+TEST_F(ConfigTest, AliasesAreBounded) {
+  std::string text = "a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n";
+  for (int k = 1; k <= 5; ++k) {
+    const std::string prev = "*a" + std::to_string(k - 1);
+    text += "a" + std::to_string(k) + ": &a" + std::to_string(k) + " [";
+    for (int i = 0; i < 10; ++i) text += (i ? ", " : "") + prev;
+    text += "]\n";
+  }
+  const std::string run = write("run.yaml", text);
+  EXPECT_EQ(error_of(run), run +
+                               ": more than 100000 YAML values, aliases counted each time they are "
+                               "used (allowed: at most 100000)");
+  const std::string self = write("self.yaml", "seed: &x [1, *x]\n");
+  EXPECT_NE(error_of(self).find(": YAML nested deeper than 64 levels"), std::string::npos);
+}
+
+// Defect 12: a newline in a value or an option is written as \n, so the message stays one line.
+TEST_F(ConfigTest, ControlCharactersInMessagesAreEscaped) {
+  EXPECT_EQ(error_of(write("run.yaml", "env: {name: \"hop\\nper\\t\"}\n")),
+            (dir_ / "run.yaml").string() +
+                ":1: env.name: 'hop\\nper\\t' is not a known value (allowed: hopper, "
+                "half_cheetah, walker2d, ant, inverted_pendulum)");
+  EXPECT_EQ(error_of(write("run.yaml", ""), {{"env.nmae", "x", "--set env.nmae=\nx"}})
+                .rfind("--set env.nmae=\\nx: env.nmae: unknown key", 0),
+            0u);
+  EXPECT_EQ(std::string(ConfigError("a\nb\x01").what()), "a\\nb\\x01");
+  EXPECT_EQ(std::string(ConfigError("a\u2028b\u0085c\u2029").what()), "a\\u2028b\\u0085c\\u2029");
+  EXPECT_EQ(printable("\u00e9t\u00e9"), "\u00e9t\u00e9");  // other UTF-8 stays as it is
+  EXPECT_EQ(printable(std::string(100, 'y'), 10), "yyyyyyyyyy...");
+}
+
+// Defect 13: a sweep file's seeds are range-checked, and its `set:` and `config:` are loaded for
+// every (env, variant) when the file loads, naming the sweep file's line.
+TEST_F(ConfigTest, SweepSeedsOutOfRangeAreRefused) {
+  const std::string sweep =
+      write("sweep.yaml",
+            "envs: [hopper]\nvariants: [td3_ori]\nsteps: 10\nseeds: [0, 18446744073709551616]\n");
+  try {
+    load_sweep(sweep);
+    ADD_FAILURE() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), sweep +
+                                         ":4: seeds: '18446744073709551616' is out of range "
+                                         "(allowed: an integer from 0 to "
+                                         "18446744073709551615)");
+  }
+  EXPECT_EQ(load_sweep(write("sweep.yaml",
+                             "envs: [hopper]\nvariants: [td3_ori]\nsteps: 10\n"
+                             "seeds: [18446744073709551615]\n"))
+                .seeds[0],
+            18446744073709551615ull);
+}
+
+TEST_F(ConfigTest, SweepSettingsAndConfigAreCheckedWhenTheFileLoads) {
+  auto error_of_sweep = [&](const std::string& text) {
+    try {
+      load_sweep(write("sweep.yaml", text));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string sweep = (dir_ / "sweep.yaml").string();
+  const std::string base = "envs: [hopper, ant]\nvariants: [td3_ori]\nseeds: [0]\nsteps: 10\n";
+  EXPECT_EQ(error_of_sweep(base + "set:\n  run.model: functional\n  td3.bogus: 1\n")
+                .rfind(sweep + ":7: td3.bogus: unknown key (allowed: hidden, critic", 0),
+            0u);
+  EXPECT_EQ(error_of_sweep(base + "set: {td3: {batch_size: 0}}\n"),
+            sweep + ":5: td3.batch_size: 0 is out of range (allowed: 1 to 1048576)");
+  write("bad_run.yaml", "seed: 1\nrun: {stpes: 3}\n");
+  EXPECT_EQ(
+      error_of_sweep(base + "config: bad_run.yaml\n")
+          .rfind(sweep + ": the runs of hopper with td3_ori: " + (dir_ / "bad_run.yaml").string() +
+                     ":2: run.stpes: unknown key (did you mean 'steps'?",
+                 0),
+      0u)
+      << error_of_sweep(base + "config: bad_run.yaml\n");
+  EXPECT_EQ(error_of_sweep(base + "steps: 3\n"),
+            sweep + ":5: duplicate key 'steps' (first at " + sweep + ":4; allowed: each key once)");
+  const SweepConfig ok = load_sweep(write("sweep.yaml", base + "set: {td3: {hidden: [8, 8]}}\n"));
+  ASSERT_EQ(ok.set.size(), 1u);
+  EXPECT_EQ(ok.set[0].first, "td3.hidden");
+  EXPECT_EQ(ok.set[0].second, "[8, 8]");
+}
+
+// Defect 13: DSE files get the same strict reader; every point is loaded before any runs.
+TEST_F(ConfigTest, BadDseFilesNameTheProblem) {
+  auto error_of_dse = [&](const std::string& text) {
+    try {
+      load_dse(write("dse.yaml", text));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string dse = (dir_ / "dse.yaml").string();
+  const std::string grid = "grid: {hw.array.count: [1, 2]}\n";
+  EXPECT_EQ(error_of_dse("iterations: 99999999999999999999\n" + grid),
+            dse +
+                ":1: iterations: '99999999999999999999' is out of range (allowed: an integer "
+                "from 1 to 1000000000)");
+  EXPECT_EQ(error_of_dse("iterations: 20abc\n" + grid),
+            dse +
+                ":1: iterations: '20abc' is not an integer (allowed: an integer from 1 to "
+                "1000000000)");
+  EXPECT_EQ(error_of_dse("set: [td3.gamma]\n" + grid),
+            dse +
+                ":1: set: a list is not a section (allowed: KEY: VALUE, config keys and "
+                "their values)");
+  EXPECT_EQ(error_of_dse("set: {td3.gama: 0.9}\n" + grid)
+                .rfind(dse + ":1: td3.gama: unknown key (did you mean 'gamma'?", 0),
+            0u);
+  EXPECT_EQ(error_of_dse("grid: {hw.array.cuont: [1, 2]}\n")
+                .rfind(dse + ":1: hw.array.cuont: unknown key (did you mean 'count'?", 0),
+            0u);
+  EXPECT_EQ(error_of_dse("grid:\n  \"hw.array.rows,hw.array.cols\": [8, 0]\n"),
+            dse + ":2: hw.array.rows: 0 is out of range (allowed: 1 to 4096)");
+  EXPECT_EQ(error_of_dse("env: [ant]\n" + grid),
+            dse + ":1: env: a list is not a single value (allowed: text)");
+  EXPECT_EQ(error_of_dse("variant: nope\n" + grid)
+                .rfind(dse + ":1: variant: 'nope': no such variant (allowed: bfp10", 0),
+            0u);
+  EXPECT_EQ(error_of_dse("name: a\nname: b\n" + grid),
+            dse + ":2: duplicate key 'name' (first at " + dse + ":1; allowed: each key once)");
+  EXPECT_EQ(
+      error_of_dse("grid:\n  hw.array.rows: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n"
+                   "  hw.array.cols: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n"
+                   "  hw.array.count: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n"
+                   "  hw.clock_mhz: [100, 200, 300, 400, 500, 600, 700, 800, 900, 1000, 1100]\n"),
+      dse +
+          ":5: grid: more than 10000 points (allowed: at most 10000, the product of the "
+          "lists' lengths)");
 }
 
 }  // namespace
