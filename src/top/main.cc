@@ -8,6 +8,8 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -30,9 +32,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The name an option's messages use: "-n,--iterations" is --iterations.
+std::string option_name(const std::string& flags) {
+  return flags.substr(flags.rfind(',') + 1);
+}
+
 // Options every config-driven command shares.
 struct ConfigOptions {
   std::string config_path = default_config_path();
+  std::string config_option = "--config";  // what named config_path, for messages
   std::string env;
   std::string variant;
   std::string hw;
@@ -54,12 +62,13 @@ struct ConfigOptions {
   }
 
   // An option that is shorthand for one config key.
-  void add_key(CLI::App& cmd, const std::string& flag, const std::string& key,
+  void add_key(CLI::App& cmd, const std::string& flags, const std::string& key,
                const std::string& help) {
+    const std::string name = option_name(flags);
     cmd.add_option_function<std::string>(
-           flag,
-           [this, flag, key](const std::string& v) {
-             overrides.push_back({key, v, flag + " " + v});
+           flags,
+           [this, name, key](const std::string& v) {
+             overrides.push_back({key, v, name + " " + printable(v)});
            },
            help + " (config key " + key + ")")
         ->type_name("VALUE");
@@ -70,61 +79,112 @@ struct ConfigOptions {
     for (const std::string& s : sets) {
       const size_t eq = s.find('=');
       if (eq == std::string::npos || eq == 0) {
-        throw ConfigError("--set " + s + ": expected KEY=VALUE (for example env.name=ant)");
+        throw ConfigError("--set " + printable(s) +
+                          ": expected KEY=VALUE (for example env.name=ant)");
       }
-      all.push_back({s.substr(0, eq), s.substr(eq + 1), "--set " + s});
+      all.push_back({s.substr(0, eq), s.substr(eq + 1), "--set " + printable(s)});
+    }
+    if (const std::string problem = path_problem(config_path); !problem.empty()) {
+      throw ConfigError(config_option + " " + printable(config_path, 40) + ": " + problem);
     }
     Includes includes;
     if (!env.empty()) {
       try {
         env::env_spec(env);  // names the allowed environments when `env` is not one
       } catch (const env::EnvError& e) {
-        throw ConfigError("--env " + env + ": " + e.what());
+        throw ConfigError("--env " + printable(env, 40) + ": " + e.what());
       }
-      includes.env = shipped("envs", env);
+      includes.env = find_named_config(config_path, "envs", env, "--env " + printable(env, 40));
     }
     if (!variant.empty()) {
-      includes.td3 = shipped("td3", variant);
-      if (!fs::exists(includes.td3)) {
-        throw ConfigError("--variant " + variant +
-                          ": no such variant (allowed: " + join(available("td3")) + ")");
-      }
+      includes.td3 =
+          find_named_config(config_path, "td3", variant, "--variant " + printable(variant, 40));
     }
     if (!hw.empty()) {
-      includes.hw = shipped("hw", hw);
-      if (!fs::exists(includes.hw)) {
-        throw ConfigError("--hw " + hw +
-                          ": no such accelerator config (allowed: " + join(available("hw")) + ")");
-      }
+      includes.hw = find_named_config(config_path, "hw", hw, "--hw " + printable(hw, 40));
     }
     return load_config(config_path, all, includes);
   }
-
- private:
-  static std::string join(const std::vector<std::string>& names) {
-    std::string out;
-    for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-    return out;
-  }
-  // configs/<folder>/<name>.yaml beside the run config, else in the shipped configs.
-  std::string shipped(const std::string& folder, const std::string& name) const {
-    const fs::path beside = fs::path(config_path).parent_path() / folder / (name + ".yaml");
-    return fs::exists(beside) ? beside.string()
-                              : default_config_dir() + "/" + folder + "/" + name + ".yaml";
-  }
-  static std::vector<std::string> available(const std::string& folder) {
-    std::vector<std::string> names;
-    const fs::path root = default_config_dir() + "/" + folder;
-    for (const auto& e : fs::recursive_directory_iterator(root)) {
-      const fs::path rel = fs::relative(e.path(), root);
-      if (e.path().extension() == ".yaml" && *rel.begin() != "costs") {
-        names.push_back(fs::path(rel).replace_extension().string());
-      }
-    }
-    std::sort(names.begin(), names.end());
-    return names;
-  }
 };
+
+// ---- options checked here, so that a bad value says what is wrong and what is allowed -------
+
+// An integer option: "--rows 1.5: not an integer (allowed: 1 to 4096)".
+template <class Int>
+CLI::Option* add_integer(CLI::App& cmd, const std::string& flags, Int& target, Int lo, Int hi,
+                         const std::string& help, bool show_default = true) {
+  const std::string name = option_name(flags);
+  CLI::Option* option = cmd.add_option_function<std::string>(
+      flags,
+      [&target, name, lo, hi](const std::string& text) {
+        const std::string given = name + " " + printable(text, 40);
+        const std::string allowed =
+            " (allowed: " + std::to_string(lo) + " to " + std::to_string(hi) + ")";
+        Int v{};
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (end != text.data() + text.size() ||
+            (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+          throw ConfigError(given + ": not an integer" + allowed);
+        }
+        if (ec == std::errc::result_out_of_range || v < lo || v > hi) {
+          throw ConfigError(given + ": out of range" + allowed);
+        }
+        target = v;
+      },
+      help);
+  option->type_name("INT");
+  if (show_default) option->default_str(std::to_string(target));
+  return option;
+}
+
+// A number option: "--mhz fast: not a number (allowed: 1 to 2000)".
+CLI::Option* add_number(CLI::App& cmd, const std::string& flags, double& target, double lo,
+                        double hi, const std::string& help, bool show_default = true) {
+  const std::string name = option_name(flags);
+  auto text_of = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
+  CLI::Option* option = cmd.add_option_function<std::string>(
+      flags,
+      [&target, name, lo, hi, text_of](const std::string& text) {
+        const std::string given = name + " " + printable(text, 40);
+        const std::string allowed = " (allowed: " + text_of(lo) + " to " + text_of(hi) + ")";
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+          throw ConfigError(given + ": not a number" + allowed);
+        }
+        if (v < lo || v > hi) throw ConfigError(given + ": out of range" + allowed);
+        target = v;
+      },
+      help);
+  option->type_name("NUMBER");
+  if (show_default) option->default_str(text_of(target));
+  return option;
+}
+
+// An option that takes one of `allowed`: "--split diagonal: not a known value (allowed: ...)".
+CLI::Option* add_choice(CLI::App& cmd, const std::string& flags, std::string& target,
+                        const std::vector<std::string>& allowed, const std::string& help) {
+  const std::string name = option_name(flags);
+  std::string names;
+  for (const std::string& a : allowed) names += (names.empty() ? "" : ", ") + a;
+  CLI::Option* option = cmd.add_option_function<std::string>(
+      flags,
+      [&target, name, allowed, names](const std::string& text) {
+        if (std::find(allowed.begin(), allowed.end(), text) == allowed.end()) {
+          throw ConfigError(name + " " + printable(text, 40) +
+                            ": not a known value (allowed: " + names + ")");
+        }
+        target = text;
+      },
+      help + " (" + names + ")");
+  option->type_name("TEXT");
+  option->default_str(target);
+  return option;
+}
 
 std::atomic<bool> g_stop{false};
 
@@ -354,9 +414,8 @@ int run(int argc, char** argv) {
   CLI::App app{"td3sim: a cycle-approximate SystemC/TLM-2.0 simulator of the TD3lite accelerator"};
   app.require_subcommand(1);
   std::string log_level = "info";
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
-      ->capture_default_str();
+  add_choice(app, "--log-level", log_level, {"trace", "debug", "info", "warn", "error", "off"},
+             "how much to log");
 
   CLI::App* envs = app.add_subcommand("envs", "list the environments: dimensions, dt, model file");
 
@@ -415,41 +474,26 @@ int run(int argc, char** argv) {
   int64_t iterations = 100, fill = -1;  // fill < 0: the batch size
   bool as_json = false;
   estimate_options.add_to(*estimate_cmd);
-  estimate_cmd->add_option("-n,--iterations", iterations, "full iterations to time")
-      ->check(CLI::Range(int64_t{1}, int64_t{1000000000}))
-      ->capture_default_str();
-  estimate_cmd->add_option("--fill", fill, "random steps before them (default: the batch size)")
-      ->check(CLI::Range(int64_t{0}, int64_t{1000000000}));
+  add_integer(*estimate_cmd, "-n,--iterations", iterations, int64_t{1}, int64_t{1000000000},
+              "full iterations to time");
+  add_integer(*estimate_cmd, "--fill", fill, int64_t{0}, int64_t{1000000000},
+              "random steps before them (default: the batch size)", false);
   estimate_options.add_key(*estimate_cmd, "--seed", "seed", "seed of every random stream");
   estimate_cmd->add_flag("--json", as_json, "print the whole report as JSON");
 
   CLI::App* gemm_cmd = app.add_subcommand(
       "gemm", "cycles and utilisation of one (M x K) * (K x N) GEMM on the array");
   GemmOptions gemm;
-  gemm_cmd->add_option("--rows", gemm.rows, "R: PE rows")
-      ->check(CLI::Range(1, 4096))
-      ->capture_default_str();
-  gemm_cmd->add_option("--cols", gemm.cols, "C: PE columns")
-      ->check(CLI::Range(1, 4096))
-      ->capture_default_str();
-  gemm_cmd->add_option("--count", gemm.count, "P: arrays")
-      ->check(CLI::Range(1, 65536))
-      ->capture_default_str();
-  gemm_cmd->add_option("--split", gemm.split, "how P arrays share the GEMM")
-      ->check(CLI::IsMember({"batch", "output", "tiles"}))  // heads: a property of whole iterations
-      ->capture_default_str();
-  gemm_cmd->add_option("--m", gemm.m, "M: rows of A (the batch)")
-      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
-      ->capture_default_str();
-  gemm_cmd->add_option("--k", gemm.k, "K: the reduction")
-      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
-      ->capture_default_str();
-  gemm_cmd->add_option("--n", gemm.n, "N: columns of B")
-      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
-      ->capture_default_str();
-  gemm_cmd->add_option("--mhz", gemm.mhz, "clock")
-      ->check(CLI::Range(1.0, 2000.0))
-      ->capture_default_str();
+  add_integer(*gemm_cmd, "--rows", gemm.rows, 1, 4096, "R: PE rows");
+  add_integer(*gemm_cmd, "--cols", gemm.cols, 1, 4096, "C: PE columns");
+  add_integer(*gemm_cmd, "--count", gemm.count, 1, 65536, "P: arrays");
+  // heads: a property of whole iterations, not of one GEMM
+  add_choice(*gemm_cmd, "--split", gemm.split, {"batch", "output", "tiles"},
+             "how P arrays share the GEMM");
+  add_integer(*gemm_cmd, "--m", gemm.m, int64_t{1}, int64_t{1} << 40, "M: rows of A (the batch)");
+  add_integer(*gemm_cmd, "--k", gemm.k, int64_t{1}, int64_t{1} << 40, "K: the reduction");
+  add_integer(*gemm_cmd, "--n", gemm.n, int64_t{1}, int64_t{1} << 40, "N: columns of B");
+  add_number(*gemm_cmd, "--mhz", gemm.mhz, 1.0, 2000.0, "clock");
   gemm_cmd->add_flag("--double-buffer", gemm.double_buffer, "shadow weight registers");
   gemm_cmd->add_flag("--pipelined-folds", gemm.pipelined_folds,
                      "with --double-buffer: folds follow each other without draining the array");
@@ -463,9 +507,7 @@ int run(int argc, char** argv) {
   std::string sweep_file;
   int jobs = 1;
   sweep_cmd->add_option("file", sweep_file, "sweep file (YAML)")->required();
-  sweep_cmd->add_option("-j,--jobs", jobs, "runs at a time")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
+  add_integer(*sweep_cmd, "-j,--jobs", jobs, 1, 256, "runs at a time");
 
   CLI::App* report_cmd = app.add_subcommand(
       "report",
@@ -477,19 +519,16 @@ int run(int argc, char** argv) {
   double report_torch = 0;
   int report_torch_iterations = 0;
   report_cmd->add_option("runs", report_runs, "directory of runs (e.g. runs/sweeps/reduced)");
-  report_cmd->add_option("-n,--iterations", report_iterations, "full iterations per U50 estimate")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  report_cmd
-      ->add_option("--torch-its", report_torch,
-                   "the PyTorch peer's training iterations/s on this machine "
-                   "(bench/compare_torch.sh), for Table III's CPU baseline")
-      ->check(CLI::Range(0.0, 1e9));
-  report_cmd
-      ->add_option("--torch", report_torch_iterations,
-                   "measure the PyTorch peer now (bench/torch_td3.py, N timed iterations at 1 "
-                   "and 2 threads, python3-torch), for Table III's CPU baseline")
-      ->check(CLI::Range(1, 1000000))
+  add_integer(*report_cmd, "-n,--iterations", report_iterations, 1, 100000,
+              "full iterations per U50 estimate");
+  add_number(*report_cmd, "--torch-its", report_torch, 0.0, 1e9,
+             "the PyTorch peer's training iterations/s on this machine "
+             "(bench/compare_torch.sh), for Table III's CPU baseline",
+             false);
+  add_integer(*report_cmd, "--torch", report_torch_iterations, 1, 1000000,
+              "measure the PyTorch peer now (bench/torch_td3.py, N timed iterations at 1 "
+              "and 2 threads, python3-torch), for Table III's CPU baseline",
+              false)
       ->excludes("--torch-its");
   report_cmd->add_option("-o,--out", report_out, "where the tables go")->capture_default_str();
   report_cmd->add_option("--paper", report_paper, "the paper's values")->capture_default_str();
@@ -501,11 +540,17 @@ int run(int argc, char** argv) {
   std::string dse_file;
   dse_cmd->add_option("file", dse_file, "DSE file (configs/sweeps/dse_*.yaml)")->required();
 
+  // Bad values of the options above throw ConfigError from here; CLI11's own errors (an unknown
+  // option, a missing value) become one line too.
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string help = "td3sim";
+    for (const CLI::App* sub : app.get_subcommands()) help += " " + sub->get_name();
+    std::fprintf(stderr, "td3sim: error: %s (see %s --help)\n", printable(e.what(), 400).c_str(),
+                 help.c_str());
+    return 2;
   }
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("td3sim"));

@@ -1,14 +1,12 @@
 // End-to-end: the td3sim binary on bad input (exit code 2, one line that names the problem) and
 // on small rollouts (files written, results deterministic, nothing overwritten by accident).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "cli/cli_helpers.h"
 #include "top/config.h"
 
 namespace td3sim {
@@ -16,46 +14,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
-
-Result run(const std::string& args) {
-  // ctest runs tests in parallel: one stderr file per test.
-  const std::string err_file = testing::TempDir() + "cli_stderr_" +
-                               testing::UnitTest::GetInstance()->current_test_info()->name();
-  const std::string cmd = std::string(TD3SIM_BINARY) + " " + args + " 2>" + err_file;
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf;
-  for (size_t n; (n = fread(buf.data(), 1, buf.size(), pipe)) > 0;) r.out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(in), {});
-  return r;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("cli_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
-// A bad-input run: exit code 2 and exactly one line on stderr that contains `needle`.
-void expect_refused(const std::string& args, const std::string& needle) {
-  const Result r = run(args);
-  EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-}
+using cli::expect_refused;
+using cli::fresh_dir;
+using cli::read;
+using cli::Result;
+using cli::run;
 
 TEST(Cli, UnknownConfigKeyIsRefused) {
   expect_refused("rollout --set env.nmae=ant",
