@@ -1,0 +1,4 @@
+seed: 1
+env:
+  name: ant
+  name: hopper

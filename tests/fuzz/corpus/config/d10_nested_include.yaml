@@ -1,0 +1,3 @@
+hw:
+  include: ../../../../configs/hw/default.yaml
+  energy: {include: absent.yaml}

@@ -1,0 +1,1 @@
+hw: d11_deep_typo_top.yaml.inc
