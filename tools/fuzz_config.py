@@ -151,7 +151,8 @@ def set_line(rng, keys):
     if rng.random() < 0.1:
         key += "." + rng.choice(keys)
     value = rng.choice(TOKENS + ["[1, 2]", "[64,64]", "{a: 1}", "abc", "256", "0.5", "1e8"])
-    return f"{key}={value}" if rng.random() < 0.95 else key
+    line = f"{key}={value}" if rng.random() < 0.95 else key
+    return line.replace("\x00", "")  # a command-line argument cannot hold a NUL byte
 
 
 def fuzz(runner, runs, seed, save):

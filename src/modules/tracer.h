@@ -20,7 +20,7 @@ struct TraceConfig {
   bool enabled = false;         // write a VCD trace
   int64_t first_iteration = 0;  // the first full iteration (environment step) in the window
   int64_t iterations = 10;      // how many iterations the window holds
-  std::string path;             // VCD file; empty: traces/<run directory name>.vcd
+  std::string path;             // VCD file; empty: <run directory>/trace.vcd
 };
 
 class Tracer : public sc_core::sc_module {

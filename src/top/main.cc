@@ -575,36 +575,35 @@ int run(int argc, char** argv) {
   return run_rollout(rollout_options, force);
 }
 
+// One line on stderr (whatever the message holds) and the exit code.
+int fail(const char* kind, const std::string& what, int code) {
+  std::fprintf(stderr, "td3sim: %s: %s\n", kind, printable(what, std::string::npos).c_str());
+  return code;
+}
+
 }  // namespace
 }  // namespace td3sim
 
 // SystemC's entry point, called by sc_elab_and_sim.
 int sc_main(int argc, char** argv) {
+  using td3sim::fail;
   try {
     return td3sim::run(argc, argv);
   } catch (const td3sim::ConfigError& e) {
-    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
-    return 2;
+    return fail("error", e.what(), 2);
   } catch (const td3sim::env::EnvError& e) {
-    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
-    return 2;
+    return fail("error", e.what(), 2);
   } catch (const std::invalid_argument& e) {  // a module's parameters that cannot work
-    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
-    return 2;
+    return fail("error", e.what(), 2);
   } catch (const td3sim::RunDirInUse& e) {
-    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
-    return 2;
+    return fail("error", e.what(), 2);
   } catch (const td3sim::FileError& e) {  // the machine, not the input: a full disk, say
-    std::fprintf(stderr, "td3sim: error: %s\n", e.what());
-    return 1;
+    return fail("error", e.what(), 1);
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr,
-                 "td3sim: error: out of memory (lower td3.replay_capacity, td3.hidden or "
-                 "td3.batch_size)\n");
-    return 1;
+    return fail("error", "out of memory (lower td3.replay_capacity, td3.hidden or td3.batch_size)",
+                1);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "td3sim: internal error: %s\n", e.what());
-    return 1;
+    return fail("internal error", e.what(), 1);
   }
 }
 

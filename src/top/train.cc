@@ -24,12 +24,9 @@ using json = nlohmann::json;
 
 namespace {
 
-// JSON has no infinities: "no value yet" (−∞) is stored as null.
+// JSON has no infinities: "no value yet" (−∞) is stored as null (Checkpoint::number reads it).
 json finite_or_null(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
-}
-double or_minus_infinity(const json& v) {
-  return v.is_null() ? -std::numeric_limits<double>::infinity() : v.get<double>();
 }
 
 std::vector<float> to_float(const std::vector<double>& v) {
@@ -89,9 +86,10 @@ Iteration full_iteration(env::Environment& env, td3::Agent& agent, Td3liteTop* t
   return it;
 }
 
-std::string trace_path(const Config& c, const fs::path& run_dir) {
-  if (!c.trace.path.empty()) return c.trace.path;
-  return (fs::path("traces") / (run_dir.filename().string() + ".vcd")).string();
+// trace.path, or where the command puts its trace by default: trace.vcd in a run's directory,
+// traces/estimate.vcd for `estimate`, which has none.
+std::string trace_path(const Config& c, const fs::path& fallback) {
+  return c.trace.path.empty() ? fallback.string() : c.trace.path;
 }
 
 constexpr const char* kMetricsHeader = "episode,step,return,length,terminated,truncated\n";
@@ -125,7 +123,8 @@ class Trainer {
         agent_(config.td3, env_->spec().obs_dim, env_->spec().act_dim, max_action(*env_),
                config.seed) {
     if (config.run.model == "systemc") {
-      top_ = std::make_unique<Td3liteTop>("td3lite", config, agent_, trace_path(config, dir_));
+      top_ = std::make_unique<Td3liteTop>("td3lite", config, agent_,
+                                          trace_path(config, dir_ / "trace.vcd"));
     }
   }
 
@@ -585,7 +584,7 @@ json estimate(const Config& config, int64_t iterations, int64_t fill) {
   c.td3.start_steps = static_cast<int>(fill);
   std::unique_ptr<env::Environment> env = env::Environment::make(c.env);
   td3::Agent agent(c.td3, env->spec().obs_dim, env->spec().act_dim, max_action(*env), c.seed);
-  Td3liteTop top("td3lite", c, agent, trace_path(c, "estimate"));
+  Td3liteTop top("td3lite", c, agent, trace_path(c, "traces/estimate.vcd"));
   double wall = 0;  // seconds of this machine running the full iterations after the fill
   top.run([&] {
     std::vector<float> obs = to_float(env->reset(c.seed));

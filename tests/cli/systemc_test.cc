@@ -355,6 +355,18 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
 
 // ---- the VCD trace ------------------------------------------------------------------------------
 
+TEST(SystemC, TheTraceGoesIntoTheRunDirectoryByDefault) {
+  const fs::path dir = fresh("trace_default");
+  int code = 0;
+  capture("run --env hopper --steps 105 --out " + dir.string() +
+              " --set td3.hidden=[8] --set td3.batch_size=4 --set td3.start_steps=100"
+              " --set run.eval_every=105 --set run.eval_episodes=1 --set trace.enabled=true"
+              " --set trace.first_iteration=101 --set trace.iterations=2",
+          &code);
+  ASSERT_EQ(code, 0);
+  EXPECT_NE(read(dir / "trace.vcd").find("$enddefinitions"), std::string::npos);
+}
+
 TEST(SystemC, WritesAVcdOfTheChosenWindow) {
   const fs::path dir = fresh("trace");
   const fs::path vcd = dir / "window.vcd";
