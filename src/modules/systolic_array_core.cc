@@ -9,14 +9,6 @@
 
 namespace td3sim::modules {
 
-uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n) {
-  if (array.rows < 1 || array.cols < 1 || m < 0 || k < 0 || n < 0) {
-    throw std::invalid_argument("ws_gemm_cycles: array and GEMM sizes must be positive");
-  }
-  if (m == 0 || k == 0 || n == 0) return 0;
-  return fold_cycles(array, m, ceil_div(k, array.rows) * ceil_div(n, array.cols));
-}
-
 namespace {
 
 // a·b + c, refused when it does not fit the 64-bit cycle counter.
@@ -30,7 +22,20 @@ uint64_t checked_mul_add(int64_t a, int64_t b, int64_t c) {
   return static_cast<uint64_t>(sum);
 }
 
+// The weight tiles of a K×N matrix on an array: ceil(K/R)·ceil(N/C), checked like the cycles.
+int64_t weight_folds(const ArrayShape& array, int64_t k, int64_t n) {
+  return static_cast<int64_t>(checked_mul_add(ceil_div(k, array.rows), ceil_div(n, array.cols), 0));
+}
+
 }  // namespace
+
+uint64_t ws_gemm_cycles(const ArrayShape& array, int64_t m, int64_t k, int64_t n) {
+  if (array.rows < 1 || array.cols < 1 || m < 0 || k < 0 || n < 0) {
+    throw std::invalid_argument("ws_gemm_cycles: array and GEMM sizes must be positive");
+  }
+  if (m == 0 || k == 0 || n == 0) return 0;
+  return fold_cycles(array, m, weight_folds(array, k, n));
+}
 
 uint64_t fold_cycles(const ArrayShape& array, int64_t m, int64_t folds) {
   if (m <= 0 || folds <= 0) return 0;
@@ -52,7 +57,7 @@ uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n,
   }
   if (config.split == Split::tiles) {
     // Every weight tile (K fold × N fold) is dealt out; each array streams all M rows.
-    const int64_t folds = ceil_div(k, config.shape.rows) * ceil_div(n, config.shape.cols);
+    const int64_t folds = weight_folds(config.shape, k, n);
     if (m == 0 || folds == 0) return 0;
     return fold_cycles(config.shape, m, ceil_div(folds, p));
   }

@@ -73,7 +73,8 @@ std::string npy_bytes(const T* data, const std::vector<int64_t>& shape) {
   out += static_cast<char>(header.size() & 0xFF);
   out += static_cast<char>(header.size() >> 8);
   out += header;
-  out.append(reinterpret_cast<const char*>(data), sizeof(T) * static_cast<size_t>(count(shape)));
+  const size_t bytes = sizeof(T) * static_cast<size_t>(count(shape));
+  if (bytes > 0) out.append(reinterpret_cast<const char*>(data), bytes);
   return out;
 }
 
@@ -103,7 +104,7 @@ NpyArray<T> parse_npy(std::string_view bytes, const std::string& name) {
                         std::to_string(n * sizeof(T)));
   }
   a.data.resize(n);
-  std::memcpy(a.data.data(), payload.data(), payload.size());
+  if (n > 0) std::memcpy(a.data.data(), payload.data(), payload.size());
   return a;
 }
 
