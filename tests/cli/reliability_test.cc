@@ -17,6 +17,7 @@
 
 #include "cli/run_results.h"
 #include "top/files.h"
+#include "top/npy.h"
 
 namespace td3sim {
 namespace {
@@ -213,6 +214,35 @@ TEST(Reliability, CheckpointsOfTheFirstFormatStillResume) {
   std::ofstream(dir / "checkpoint" / "manifest.json") << m1.dump(2);
   ASSERT_EQ(td3sim(resume(dir, 300)).code, 0);
   expect_same_results(reference(), dir, false);
+}
+
+TEST(Reliability, MalformedNpyBytesAreRefusedNamingTheFile) {
+  // What a checksum cannot vouch for (a format-1 checkpoint, a cross-check file): bad headers and
+  // sizes must be errors that name the file, never a crash or a huge allocation.
+  const float v[6] = {1, 2, 3, 4, 5, 6};
+  const std::string good = npy_bytes(v, {2, 3});
+  EXPECT_EQ(parse_npy<float>(good, "x.npy").data, std::vector<float>(v, v + 6));
+  auto refused = [](const std::string& bytes, const std::string& needle) {
+    try {
+      parse_npy<float>(bytes, "x.npy");
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("'x.npy'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  refused(good.substr(0, 20), "its header is cut short");
+  refused(good.substr(0, good.size() - 4), "holds 20 data bytes, its shape says 24");
+  std::string huge = good;
+  huge.replace(huge.find("(2, 3)"), 6, "(9999999999999999999, 3)");
+  refused(huge, "a dimension is too large");
+  std::string wide = good;
+  wide.replace(wide.find("(2, 3)"), 6, "(999999, 3)");
+  refused(wide, "its shape needs more data than the file holds");
+  std::string words = good;
+  words.replace(words.find("(2, 3)"), 6, "(a, 3)");
+  refused(words, "its shape is not a list of non-negative integers");
+  refused(npy_bytes(reinterpret_cast<const double*>(v), {3}), "does not hold a C-order <f4");
 }
 
 // --- 5. kill -9 between the checkpoint's two renames -----------------------------------------
