@@ -31,6 +31,17 @@ class ConfigTest : public testing::Test {
     return p.string();
   }
 
+  // The message of the ConfigError that `load` throws, or "no error".
+  template <class Load>
+  static std::string error_thrown(Load&& load) {
+    try {
+      load();
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+
   // The message of the ConfigError that loading throws.
   std::string error_of(const std::string& path, const std::vector<Override>& overrides = {}) {
     try {
@@ -102,12 +113,7 @@ TEST_F(ConfigTest, EveryShippedDseLoads) {
 
 TEST_F(ConfigTest, BadSweepFilesNameTheProblem) {
   auto error_of_sweep = [&](const std::string& text) {
-    try {
-      load_sweep(write("sweep.yaml", text));
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return error_thrown([&] { load_sweep(write("sweep.yaml", text)); });
   };
   const std::string base = "envs: [hopper]\nseeds: [0]\nsteps: 10\n";
   EXPECT_NE(error_of_sweep(base + "variants: [td3_ori, bfp13]\n")
@@ -514,12 +520,7 @@ TEST_F(ConfigTest, SweepSeedsOutOfRangeAreRefused) {
 
 TEST_F(ConfigTest, SweepSettingsAndConfigAreCheckedWhenTheFileLoads) {
   auto error_of_sweep = [&](const std::string& text) {
-    try {
-      load_sweep(write("sweep.yaml", text));
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return error_thrown([&] { load_sweep(write("sweep.yaml", text)); });
   };
   const std::string sweep = (dir_ / "sweep.yaml").string();
   const std::string base = "envs: [hopper, ant]\nvariants: [td3_ori]\nseeds: [0]\nsteps: 10\n";
@@ -547,12 +548,7 @@ TEST_F(ConfigTest, SweepSettingsAndConfigAreCheckedWhenTheFileLoads) {
 // Defect 13: DSE files get the same strict reader; every point is loaded before any runs.
 TEST_F(ConfigTest, BadDseFilesNameTheProblem) {
   auto error_of_dse = [&](const std::string& text) {
-    try {
-      load_dse(write("dse.yaml", text));
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return error_thrown([&] { load_dse(write("dse.yaml", text)); });
   };
   const std::string dse = (dir_ / "dse.yaml").string();
   const std::string grid = "grid: {hw.array.count: [1, 2]}\n";
