@@ -1,9 +1,15 @@
-add_library(td3sim_env_bridge
+# The host's side, in two libraries: MuJoCo and the host loop (no SystemC), and the PCIe bridge
+# (a SystemC module, no MuJoCo).
+add_library(td3sim_env
   environment.cc
-  pcie_bridge.cc
+  host_loop.cc
   robots.cc
 )
-target_include_directories(td3sim_env_bridge PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_compile_definitions(td3sim_env_bridge PRIVATE TD3SIM_MODEL_DIR="${TD3SIM_MODEL_DIR}")
-target_link_libraries(td3sim_env_bridge PUBLIC td3sim_numerics td3sim_modules
-                                        PRIVATE mujoco::mujoco td3sim_options)
+target_include_directories(td3sim_env PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(td3sim_env PRIVATE TD3SIM_MODEL_DIR="${TD3SIM_MODEL_DIR}")
+target_link_libraries(td3sim_env PUBLIC td3sim_numerics td3sim_td3
+                                 PRIVATE mujoco::mujoco td3sim_options)
+
+add_library(td3sim_pcie pcie_bridge.cc)
+target_include_directories(td3sim_pcie PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(td3sim_pcie PUBLIC td3sim_modules PRIVATE td3sim_options)

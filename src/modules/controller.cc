@@ -50,48 +50,28 @@ bool is_bfp(const numerics::NumberFormat& f) {
 }  // namespace
 
 Controller::Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-                       std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads)
+                       std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads,
+                       Flow flow)
     : sc_module(name),
       agent_(agent),
       clock_(clock),
       buffers_(buffers),
       tracer_(tracer),
-      parallel_heads_(parallel_heads) {
+      parallel_heads_(parallel_heads),
+      flow_(flow) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(agent.replay().obs_dim());
-}
-
-tlm_utils::simple_initiator_socket<Controller>& Controller::socket(Unit u) {
-  switch (u) {
-    case Unit::systolic_array:
-      return array;
-    case Unit::fp_bfp_converter:
-      return converter;
-    case Unit::loss_unit:
-      return loss_unit;
-    case Unit::wuu:
-      return wuu;
-    case Unit::lfsr_noise:
-      return noise_unit;
-    case Unit::hbm:
-      return hbm;
-    case Unit::weight_buffer:
-      return weight_buffer;
-    case Unit::intermediate_buffer:
-      return intermediate_buffer;
-    case Unit::gradient_buffer:
-      return gradient_buffer;
-  }
-  throw std::logic_error("controller: unknown unit");
+  SC_HAS_PROCESS(Controller);
+  SC_THREAD(serve);
 }
 
 sc_time Controller::now() const {
-  return request_start_ + clock_.time(request_cycles_);
+  return sc_core::sc_time_stamp() + clock_.time(local_);
 }
 
 uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
   sc_time delay = sc_core::SC_ZERO_TIME;
-  socket(u)->b_transport(p, delay);
+  units[static_cast<size_t>(u)]->b_transport(p, delay);
   const uint64_t cycles = clock_.cycles(delay);
   if (tracer_ && cycles > 0) {
     tracer_->busy(static_cast<int>(u), now() + clock_.time(offset),
@@ -120,7 +100,8 @@ uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes
 }
 
 void Controller::advance(uint64_t cycles) {
-  request_cycles_ += cycles;
+  local_ += cycles;
+  if (current_stage_ >= 0) stage_cycles_[current_stage_] += cycles;
   if (tracer_) {
     tracer_->value(kTraceOp, now(), kNone);
     tracer_->value(kTraceWeightBytes, now(), buffers_[0]->occupancy_bytes());
@@ -159,17 +140,27 @@ void Controller::close_stage() {
     buffers_[1]->release(critic_fw_);
     critic_fw_ = 0;
   }
-  if (current_stage_ >= 0) stage_cycles_[current_stage_] += request_cycles_ - stage_start_;
   current_stage_ = -1;
-  stage_start_ = request_cycles_;
   if (tracer_) {
     tracer_->value(kTracePhase, now(), 0);
     tracer_->value(kTraceStage, now(), 0);
   }
 }
 
+void Controller::sync() {
+  if (local_ == 0) return;
+  const sc_time ahead = clock_.time(local_);
+  local_ = 0;
+  wait(ahead);
+}
+
 void Controller::stage(Stage s) {
   close_stage();
+  if (training_ && !serving_decision_) serve_decision_before(s);
+  begin_stage(s);
+}
+
+void Controller::begin_stage(Stage s) {
   current_stage_ = static_cast<int>(s);
   if (tracer_) {
     tracer_->value(kTracePhase, now(), static_cast<uint64_t>(td3::phase_of(s)) + 1);
@@ -291,62 +282,170 @@ void Controller::sample(const td3::SampleOp& s) {
   advance(std::max(hbm_cycles, write));
 }
 
+// ---- the host's side ----------------------------------------------------------------------
+
 void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
-  request_start_ = sc_core::sc_time_stamp() + delay;
-  request_cycles_ = 0;
-  stage_start_ = 0;
+  if (error_) std::rethrow_exception(error_);
+  wait(delay);  // the request reaches the controller at the host's time
+  delay = sc_core::SC_ZERO_TIME;
   const uint64_t address = trans.get_address();
   unsigned char* data = trans.get_data_ptr();
   const size_t length = trans.get_data_length();
   const size_t obs_bytes = state_.size() * sizeof(float);
   const size_t act_bytes = static_cast<size_t>(agent_.replay().act_dim()) * sizeof(float);
+  const size_t transition_bytes = static_cast<size_t>(
+      kWord * td3::transition_words(agent_.replay().obs_dim(), agent_.replay().act_dim()));
+  const bool posted = flow_ == Flow::overlapped;
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 
+  using Kind = Command::Kind;
   if (address == kState && trans.is_write() && length == obs_bytes) {
     std::memcpy(state_.data(), data, obs_bytes);
-    stage(Stage::decision);
-    advance(memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, obs_bytes));
-    close_stage();
   } else if ((address == kAction || address == kRandom) && trans.is_read() && length == act_bytes) {
-    agent_.set_executor(this);
-    const std::vector<float> a =
-        address == kAction ? agent_.explore(state_) : agent_.random_action();
-    agent_.set_executor(nullptr);
-    std::memcpy(data, a.data(), act_bytes);
-    close_stage();
-    buffers_[1]->drain();
-    critic_fw_ = 0;
-  } else if (address == kTransition && trans.is_write()) {
-    stage(Stage::store);
-    if (tracer_) tracer_->value(kTraceHbmBytes, now(), length);
-    tlm::tlm_generic_payload& p = memory_payload_;
-    p.set_command(tlm::TLM_WRITE_COMMAND);
-    p.set_address(HbmReplayBuffer::kTransitionAddress);
-    p.set_data_ptr(data);
-    p.set_data_length(static_cast<unsigned int>(length));
-    p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-    sc_time d = sc_core::SC_ZERO_TIME;
-    hbm->b_transport(p, d);
-    trans.set_response_status(p.get_response_status());
-    const uint64_t cycles = clock_.cycles(d);
-    if (tracer_) {
-      tracer_->busy(static_cast<int>(Unit::hbm), now(), now() + d);
-      tracer_->value(kTraceHbmBytes, now() + d, 0);
-    }
-    advance(cycles);
-    close_stage();
+    Command c(address == kAction ? Kind::decide : Kind::random);
+    c.data = state_;
+    c.reply = data;
+    await(post(std::move(c)));
+  } else if (address == kTransition && trans.is_write() && length == transition_bytes) {
+    Command c(Kind::store);
+    c.data.resize(length / sizeof(float));
+    std::memcpy(c.data.data(), data, length);
+    const uint64_t id = post(std::move(c));
+    if (!posted) await(id);
   } else if (address == kTrain && trans.is_write()) {
-    agent_.set_executor(this);
-    agent_.train();
-    agent_.set_executor(nullptr);
-    close_stage();
-    buffers_[1]->drain();
-    critic_fw_ = 0;
-    advance(0);
+    const uint64_t id = post(Command(Kind::train));
+    if (!posted) await(id);
+  } else if (address == kFence && trans.is_read() && length == sizeof(uint32_t)) {
+    await(post(Command(Kind::fence)));
+    std::memset(data, 0, length);
   } else {
     trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
   }
-  delay += clock_.time(request_cycles_);
+}
+
+uint64_t Controller::post(Command c) {
+  c.id = next_id_++;
+  queue_.push_back(std::move(c));
+  arrived_.notify();
+  return queue_.back().id;
+}
+
+void Controller::await(uint64_t id) {
+  for (Command& c : queue_) c.awaited |= c.id == id;
+  while (finished_.count(id) == 0 && !error_) wait(done_);
+  finished_.erase(id);
+  if (error_) std::rethrow_exception(error_);  // in the host's thread, where errors are handled
+}
+
+// ---- the controller's thread ---------------------------------------------------------------
+
+void Controller::serve() {
+  try {
+    for (;;) {
+      while (queue_.empty()) wait(arrived_);
+      Command c = std::move(queue_.front());
+      queue_.pop_front();
+      ++running_;
+      execute(c);
+    }
+  } catch (...) {  // the host's next wait rethrows it; the controller serves nothing more
+    error_ = std::current_exception();
+    done_.notify();
+  }
+}
+
+void Controller::complete(const Command& c) {
+  sync();
+  --running_;
+  if (c.awaited) {
+    finished_.insert(c.id);
+    done_.notify();
+  }
+}
+
+void Controller::execute(Command& c) {
+  switch (c.kind) {
+    case Command::Kind::decide:
+    case Command::Kind::random:
+      decide(c, false);
+      break;
+    case Command::Kind::store:
+      store(c);
+      break;
+    case Command::Kind::train:
+      train();
+      break;
+    case Command::Kind::fence:
+      break;
+  }
+  complete(c);
+}
+
+void Controller::decide(Command& c, bool within_training) {
+  const size_t obs_bytes = c.data.size() * sizeof(float);
+  begin_stage(Stage::decision);
+  advance(
+      memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, static_cast<int64_t>(obs_bytes)));
+  close_stage();
+  serving_decision_ = true;
+  agent_.set_executor(this);
+  const std::vector<float> a =
+      c.kind == Command::Kind::decide ? agent_.explore(c.data) : agent_.random_action();
+  close_stage();
+  serving_decision_ = false;
+  if (!within_training) {
+    agent_.set_executor(nullptr);
+    buffers_[1]->drain();
+    critic_fw_ = 0;
+  }
+  std::memcpy(c.reply, a.data(), a.size() * sizeof(float));
+}
+
+void Controller::store(const Command& c) {
+  begin_stage(Stage::store);
+  const int64_t bytes = static_cast<int64_t>(c.data.size() * sizeof(float));
+  if (tracer_) tracer_->value(kTraceHbmBytes, now(), static_cast<uint64_t>(bytes));
+  tlm::tlm_generic_payload& p = memory_payload_;
+  p.set_command(tlm::TLM_WRITE_COMMAND);
+  p.set_address(HbmReplayBuffer::kTransitionAddress);
+  p.set_data_ptr(reinterpret_cast<unsigned char*>(const_cast<float*>(c.data.data())));
+  p.set_data_length(static_cast<unsigned int>(bytes));
+  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+  const uint64_t cycles = transport(Unit::hbm, p, 0);
+  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
+    throw std::runtime_error("controller: the HBM replay buffer refused a transition");
+  }
+  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
+  advance(cycles);
+  close_stage();
+}
+
+void Controller::train() {
+  training_ = true;
+  updates_actor_ = agent_.next_train_updates_actor();
+  agent_.set_executor(this);
+  agent_.train();
+  agent_.set_executor(nullptr);
+  close_stage();
+  training_ = false;
+  buffers_[1]->drain();
+  critic_fw_ = 0;
+  advance(0);
+}
+
+void Controller::serve_decision_before(Stage next) {
+  if (flow_ != Flow::overlapped || !td3::policy_settled(next, updates_actor_)) return;
+  sync();  // the host's requests up to now have arrived
+  for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+    if (it->kind == Command::Kind::train) return;  // it must see that iteration's actor
+    if (!it->decision()) continue;
+    Command c = std::move(*it);
+    queue_.erase(it);
+    ++running_;
+    decide(c, true);
+    complete(c);
+    return;
+  }
 }
 
 }  // namespace td3sim::modules

@@ -1,27 +1,45 @@
 #pragma once
-// controller: walks the TD3 schedule (paper Fig. 3) and issues the transactions. It is the
-// agent's Executor (td3/schedule.h): the agent's code calls it at every stage and for every op,
-// and the controller sends each op to the unit that owns it (a GEMM to the systolic array with
-// its operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit, optimizer
-// steps and the target update to the WUU, random numbers to the LFSR unit, the batch from HBM).
+// controller: the accelerator's sequencer (paper Fig. 3), an SC_THREAD fed by a queue of host
+// commands (decide, store, train, fence) that arrive through its PCIe-facing target socket. To
+// train, it runs the agent's code with itself as the agent's Executor (td3/schedule.h): each
+// stage and op of the iteration comes to it, and it sends each op to the unit that owns it, over
+// one initiator socket per unit (`units`, bound in a loop by the top): a GEMM to the systolic
+// array with its operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit,
+// optimizer steps and the target update to the WUU, random numbers to the LFSR unit, the batch
+// from HBM.
 //
 // Timing: an op streams through its units, so it takes as long as the slowest of them (array,
-// converter, each buffer's ports); ops and stages follow one another. The cycles of a host
-// request (a state, an action, a transition, one training iteration) are added to the request's
-// delay; the controller never waits.
+// converter, each buffer's ports); ops and stages follow one another. The thread keeps a local
+// time offset (loosely timed) and waits it out at every stage boundary and at the end of every
+// command, so the host, a second process, sees the accelerator's time.
+//
+// Flow (hw.flow):
+//  - sequential (the paper's): every host request blocks until the controller has done it, so
+//    host, PCIe and accelerator take turns;
+//  - overlapped: a transition and a train request are posted (the host goes on at once), and a
+//    decision request may be served at a stage boundary of the training iteration in progress
+//    where td3::policy_settled says the actor has its final weights for the iteration. So the
+//    host's MuJoCo step and the PCIe transfers of step t+1 run beside the training of step t
+//    whenever that iteration leaves the actor alone (policy_delay − 1 of every policy_delay
+//    iterations), and beside its target update otherwise. The agent computes the same numbers in
+//    both flows (stochastic rounding aside: its one stream then interleaves differently).
 //
 // Host-visible registers (the PCIe bridge's address map):
-//   kState       write obs_dim fp32: s_t for the next decision
+//   kState       write obs_dim fp32: s_t for the next decision (a register; no work)
 //   kAction      read act_dim fp32: π(s_t) + exploration noise (decision stage)
 //   kRandom      read act_dim fp32: a uniform action (random start steps)
 //   kTransition  write one packed transition, passed on to the HBM replay buffer
 //   kTrain       write (any data): one training iteration
+//   kFence       read 4 bytes: completes when every earlier request has been done
 
 #include <tlm_utils/simple_initiator_socket.h>
 #include <tlm_utils/simple_target_socket.h>
 #include <array>
 #include <cstdint>
+#include <deque>
+#include <exception>
 #include <systemc>
+#include <unordered_set>
 #include <vector>
 
 #include "modules/bram_buffer.h"
@@ -66,23 +84,27 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
+enum class Flow { sequential, overlapped };
+
 class Controller : public sc_core::sc_module, public td3::Executor {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
-                            kTransition = 0x3000, kTrain = 0x4000;
+                            kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
 
   tlm_utils::simple_target_socket<Controller> host{"host"};
-  tlm_utils::simple_initiator_socket<Controller> array{"array"}, converter{"converter"},
-      loss_unit{"loss_unit"}, wuu{"wuu"}, noise_unit{"noise_unit"}, hbm{"hbm"},
-      weight_buffer{"weight_buffer"}, intermediate_buffer{"intermediate_buffer"},
-      gradient_buffer{"gradient_buffer"};
+  // One initiator socket per Unit, in its order.
+  sc_core::sc_vector<tlm_utils::simple_initiator_socket<Controller>> units{"unit", kUnitCount};
 
   // `buffers`: weight, intermediate, gradient (for occupancy); `tracer` may be null;
   // `parallel_heads`: the array is split by critic heads (Split::heads), so the two heads' GEMMs
   // run side by side: each head's ops follow one another from the point where the heads fork,
   // and the next other op starts when the slower head is done.
   Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-             std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads = false);
+             std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads = false,
+             Flow flow = Flow::sequential);
+
+  Flow flow() const { return flow_; }
+  bool idle() const { return queue_.empty() && running_ == 0; }
 
   // Accelerator cycles spent in each stage since the start (or the restored checkpoint).
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
@@ -101,34 +123,69 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   void sample(const td3::SampleOp& op) override;
 
  private:
+  struct Command {
+    enum class Kind { decide, random, store, train, fence };
+    explicit Command(Kind k) : kind(k) {}
+    Kind kind;
+    uint64_t id = 0;
+    std::vector<float> data;         // decide: the state; store: the packed transition
+    unsigned char* reply = nullptr;  // decide, random: where the action goes (the host waits)
+    bool awaited = false;            // the host waits for it
+    bool decision() const { return kind == Kind::decide || kind == Kind::random; }
+  };
+
+  // Host side (called in the host's thread).
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
-  tlm_utils::simple_initiator_socket<Controller>& socket(Unit u);
+  uint64_t post(Command c);
+  void await(uint64_t id);
+
+  // Controller side (its own thread).
+  void serve();
+  void execute(Command& c);
+  void decide(Command& c, bool within_training);
+  void store(const Command& c);
+  void train();
+  void complete(const Command& c);
+  // At a stage boundary of a training iteration: serves the first queued decision when no train
+  // request is queued before it and the actor is settled for stage `next`.
+  void serve_decision_before(td3::Stage next);
+
   // One transaction to a unit, starting `offset` cycles into the current op; returns its cycles
   // (and traces the unit busy for them). send: the op payload, which the unit must accept.
   uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
   uint64_t send(Unit u, uint64_t offset = 0);
   uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0);
-  void advance(uint64_t cycles);  // the current request's time moves on by `cycles`
+  void advance(uint64_t cycles);  // the thread's local time, and its stage's, move on
+  void sync();                    // the kernel's time catches up with the local time
+  void begin_stage(td3::Stage s);
   void close_stage();
   void join_heads();             // the heads split: time moves on by the slower head's cycles
   bool transient_stage() const;  // the current stage's results are dropped at its end
-  sc_core::sc_time now() const;  // absolute time of the current request's cycle count
+  sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
   td3::Agent& agent_;
   ClockDomain clock_;
   std::array<BramBuffer*, 3> buffers_;
   Tracer* tracer_;
+  bool parallel_heads_;
+  Flow flow_;
   OpPayload op_;
   tlm::tlm_generic_payload memory_payload_;
-  std::vector<float> state_;
+  std::vector<float> state_;  // the kState register
   std::array<uint64_t, td3::kStageCount> stage_cycles_{};
-  // The request being served: its start time and the cycles it has taken so far.
-  sc_core::sc_time request_start_;
-  uint64_t request_cycles_ = 0, stage_start_ = 0;
+
+  std::deque<Command> queue_;
+  sc_core::sc_event arrived_, done_;
+  uint64_t next_id_ = 1;
+  std::unordered_set<uint64_t> finished_;  // awaited commands done, until their waiter sees them
+  size_t running_ = 0;                     // commands taken from the queue, not yet complete
+  std::exception_ptr error_;               // what stopped the controller's thread
+
+  uint64_t local_ = 0;  // cycles the thread is ahead of the kernel
   int current_stage_ = -1;
+  bool training_ = false, updates_actor_ = false, serving_decision_ = false;
   int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
   int64_t critic_fw_ = 0;  // the critics' FW activations: dead once critic_bp has used them
-  bool parallel_heads_;
   std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork
 };
 

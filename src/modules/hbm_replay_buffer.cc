@@ -25,7 +25,8 @@ HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& 
 }
 
 int64_t HbmReplayBuffer::transition_bytes() const {
-  return static_cast<int64_t>(sizeof(float)) * (2 * replay_.obs_dim() + replay_.act_dim() + 2);
+  return static_cast<int64_t>(sizeof(float)) *
+         td3::transition_words(replay_.obs_dim(), replay_.act_dim());
 }
 
 int64_t HbmReplayBuffer::storage_bytes() const {
@@ -54,12 +55,10 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
     op->cycles = cycles;
   } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
              trans.get_data_length() == transition_bytes()) {
-    const int obs = replay_.obs_dim(), act = replay_.act_dim();
-    std::vector<float>& t = transition_;
+    std::vector<float>& t = transition_;  // the payload's bytes need not be aligned for floats
     t.resize(static_cast<size_t>(transition_bytes() / 4));
     std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
-    replay_.add(t.data(), t.data() + obs, t[obs + act], t.data() + obs + act + 1,
-                t[2 * obs + act + 1] != 0.0f);
+    replay_.add_packed(t.data());
     cycles = write_cycles(trans.get_data_length());
     stats_.count("bytes_written", trans.get_data_length());
   } else {

@@ -20,7 +20,7 @@ std::vector<int> actor_sizes(int obs, const std::vector<int>& hidden, int act) {
 Agent::Memory Agent::memory(const Td3Config& config, int obs_dim, int act_dim) {
   constexpr double kFloat = sizeof(float);
   Memory m;
-  m.replay = double(config.replay_capacity) * (2.0 * obs_dim + act_dim + 2) * kFloat;
+  m.replay = double(config.replay_capacity) * double(transition_words(obs_dim, act_dim)) * kFloat;
   // Each Dense: w, b, their gradients and two optimizer states (6 copies of the parameters),
   // and y and delta for a batch. The critic has two heads; every network has a target copy.
   auto stack = [&](int in, int out) {
@@ -79,8 +79,8 @@ void Agent::set_executor(Executor* executor) {
 }
 
 void Agent::stage(Stage s, Net net) {
+  exec_->stage(s);  // first: an executor may serve a decision here (serve_decision_between)
   kernels_.net = net;
-  exec_->stage(s);
 }
 
 int64_t Agent::updated_params(const std::vector<Dense<float>*>& layers) const {
@@ -142,7 +142,8 @@ TrainInfo Agent::train() {
   const int64_t subset_draws =
       shape.topology == Topology::ts ? int64_t{shape.shared_layers} * shape.subset : 0;
   exec_->noise(NoiseOp{0, B + subset_draws, int64_t{B} * act_dim_});
-  exec_->sample(SampleOp{B, static_cast<int64_t>(sizeof(float)) * (2 * obs_dim_ + act_dim_ + 2)});
+  exec_->sample(
+      SampleOp{B, static_cast<int64_t>(sizeof(float)) * transition_words(obs_dim_, act_dim_)});
 
   indices_.resize(B);
   for (uint32_t& i : indices_) i = sample_rng_.below(static_cast<uint32_t>(replay_.size()));

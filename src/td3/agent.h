@@ -91,7 +91,11 @@ class Agent {
 
   // The deterministic policy π(s) (evaluation: never handed to the executor).
   std::vector<float> act(const std::vector<float>& obs);
-  // π(s) + N(0, (σ·max)²), clipped to ±max (decision stage).
+  // π(s) + N(0, (σ·max)²), clipped to ±max (decision stage). An executor may call it (or
+  // random_action) from its stage() while train() runs, where td3::policy_settled says the main
+  // actor has its final weights for the iteration: it touches only the actor's activations and the
+  // exploration stream, which train() then does not use (stochastic rounding excepted: one stream
+  // serves every GEMM, so the draws interleave differently).
   std::vector<float> explore(const std::vector<float>& obs);
   // Uniform in ±max (the random start steps).
   std::vector<float> random_action();
@@ -102,6 +106,8 @@ class Agent {
 
   const Td3Config& config() const { return config_; }
   int64_t iterations() const { return iterations_; }
+  // Whether the next train() steps the actor (every policy_delay-th iteration).
+  bool next_train_updates_actor() const { return (iterations_ + 1) % config_.policy_delay == 0; }
   float max_action() const { return max_action_; }
 
   // The whole state, for checkpoints and for the SystemC model.

@@ -13,6 +13,23 @@ ReplayBuffer::ReplayBuffer(int capacity, int obs_dim, int act_dim)
   term_.resize(capacity);
 }
 
+std::vector<float> pack_transition(const std::vector<float>& s, const std::vector<float>& a,
+                                   float r, const std::vector<float>& s2, bool terminated) {
+  std::vector<float> t;
+  t.reserve(2 * s.size() + a.size() + 2);
+  t.insert(t.end(), s.begin(), s.end());
+  t.insert(t.end(), a.begin(), a.end());
+  t.push_back(r);
+  t.insert(t.end(), s2.begin(), s2.end());
+  t.push_back(terminated ? 1.0f : 0.0f);
+  return t;
+}
+
+void ReplayBuffer::add_packed(const float* t) {
+  const int obs = obs_dim_, act = act_dim_;
+  add(t, t + obs, t[obs + act], t + obs + act + 1, t[2 * obs + act + 1] != 0.0f);
+}
+
 void ReplayBuffer::add(const float* s, const float* a, float r, const float* s2, bool terminated) {
   const size_t i = next_;
   std::copy(s, s + obs_dim_, s_.begin() + i * obs_dim_);

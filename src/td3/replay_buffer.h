@@ -13,11 +13,19 @@ struct Batch {
   Mat<float> s, a, r, s2, not_done;  // B×obs, B×act, B×1, B×obs, B×1 (1 − terminated)
 };
 
+// One transition packed as it crosses PCIe and sits in HBM: s | a | r | s' | terminated, fp32.
+inline int64_t transition_words(int obs_dim, int act_dim) {
+  return 2 * int64_t{obs_dim} + act_dim + 2;
+}
+std::vector<float> pack_transition(const std::vector<float>& s, const std::vector<float>& a,
+                                   float r, const std::vector<float>& s2, bool terminated);
+
 class ReplayBuffer {
  public:
   ReplayBuffer(int capacity, int obs_dim, int act_dim);
 
   void add(const float* s, const float* a, float r, const float* s2, bool terminated);
+  void add_packed(const float* transition);  // laid out as pack_transition's
   // Gathers the transitions at `indices` (each < size()).
   void gather(const std::vector<uint32_t>& indices, Batch& batch) const;
 

@@ -55,6 +55,12 @@ enum class Phase { decision, sample, forward, backward, loss, weight_update, tar
 inline constexpr int kPhaseCount = 7;
 
 Phase phase_of(Stage s);
+// Whether the main actor's weights are final for this iteration from the start of stage `s` on
+// (so a decision may be served there and see what it would see after the iteration): always in
+// an iteration that does not step the actor, else from target_sync on (it writes only targets).
+inline bool policy_settled(Stage s, bool iteration_updates_actor) {
+  return !iteration_updates_actor || s == Stage::target_sync;
+}
 const char* stage_name(Stage s);
 const char* phase_name(Phase p);
 

@@ -19,7 +19,7 @@ add_library(td3sim_top
 target_include_directories(td3sim_top PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(td3sim_top PRIVATE TD3SIM_CONFIG_DIR="${TD3SIM_CONFIG_DIR}")
 target_link_libraries(td3sim_top
-  PUBLIC td3sim_env_bridge td3sim_td3 td3sim_modules td3sim_npy nlohmann_json::nlohmann_json
+  PUBLIC td3sim_env td3sim_pcie td3sim_td3 td3sim_modules td3sim_npy nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp td3sim_options)
 
 add_executable(td3sim main.cc)

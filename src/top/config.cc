@@ -346,6 +346,8 @@ TD3SIM_ENUM_NAMES(modules::Memory, {"bram", modules::Memory::bram}, {"uram", mod
 TD3SIM_ENUM_NAMES(modules::Split, {"batch", modules::Split::batch},
                   {"output", modules::Split::output}, {"tiles", modules::Split::tiles},
                   {"heads", modules::Split::heads})
+TD3SIM_ENUM_NAMES(modules::Flow, {"sequential", modules::Flow::sequential},
+                  {"overlapped", modules::Flow::overlapped})
 #undef TD3SIM_ENUM_NAMES
 
 template <class E>
@@ -778,6 +780,7 @@ void visit(V& v, HwConfig& c) {
   v.section("pcie", c.pcie);
   v.section("host", c.host);
   v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
+  v.field("flow", c.flow);
   v.section("resources", c.resources);
   v.section("energy", c.energy);
   v.section("device", c.device);

@@ -21,6 +21,7 @@
 #include "env_bridge/environment.h"
 #include "env_bridge/pcie_bridge.h"
 #include "modules/bram_buffer.h"
+#include "modules/controller.h"
 #include "modules/costs.h"
 #include "modules/fp_bfp_converter.h"
 #include "modules/fp_unit.h"
@@ -75,6 +76,7 @@ struct HwConfig {
   env::PcieConfig pcie;                       // pcie_bridge
   HostConfig host;                            // the host loop
   int64_t quantum_cycles = 100000;            // the host's TLM quantum, in accelerator cycles
+  modules::Flow flow = modules::Flow::sequential;  // controller: the paper's flow, or overlapped
   modules::ResourceCosts resources;  // resource cost table (configs/hw/costs/resources.yaml)
   modules::EnergyCosts energy;       // energy table (configs/hw/costs/energy.yaml)
   modules::DeviceConfig device;      // the FPGA the design must fit

@@ -14,7 +14,7 @@ uint64_t IterationTime::accelerator_cycles() const {
   return n;
 }
 
-double IterationTime::seconds(double clock_mhz) const {
+double IterationTime::busy_seconds(double clock_mhz) const {
   return static_cast<double>(accelerator_cycles()) / (clock_mhz * 1e6) +
          static_cast<double>(host_ps + pcie_ps) * 1e-12;
 }
@@ -42,6 +42,7 @@ IterationTime& IterationTime::operator+=(const IterationTime& o) {
   for (int s = 0; s < td3::kStageCount; ++s) stage_cycles[s] += o.stage_cycles[s];
   host_ps += o.host_ps;
   pcie_ps += o.pcie_ps;
+  elapsed_ps += o.elapsed_ps;
   return *this;
 }
 
@@ -84,21 +85,21 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_),
       intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_),
       gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_),
-      controller_(
-          "controller", agent, clock_, {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
-          make_tracer(config, trace_path, tracer_), config.hw.array.split == modules::Split::heads),
+      controller_("controller", agent, clock_,
+                  {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
+                  make_tracer(config, trace_path, tracer_),
+                  config.hw.array.split == modules::Split::heads, config.hw.flow),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();
-  controller_.array.bind(array_.socket);
-  controller_.converter.bind(converter_.socket);
-  controller_.loss_unit.bind(loss_unit_.socket);
-  controller_.wuu.bind(wuu_.socket);
-  controller_.noise_unit.bind(noise_.socket);
-  controller_.hbm.bind(hbm_.socket);
-  controller_.weight_buffer.bind(weight_buffer_.socket);
-  controller_.intermediate_buffer.bind(intermediate_buffer_.socket);
-  controller_.gradient_buffer.bind(gradient_buffer_.socket);
+  // The units' target sockets, in the order of modules::Unit.
+  tlm::tlm_target_socket<>* const targets[modules::kUnitCount] = {
+      &array_.socket,          &converter_.socket,
+      &loss_unit_.socket,      &wuu_.socket,
+      &noise_.socket,          &hbm_.socket,
+      &weight_buffer_.socket,  &intermediate_buffer_.socket,
+      &gradient_buffer_.socket};
+  for (int u = 0; u < modules::kUnitCount; ++u) controller_.units[u].bind(*targets[u]);
   pcie_.socket.bind(controller_.host);
 
   // The weight buffer holds every network and the optimizer's state of the trained ones.
@@ -153,15 +154,15 @@ auto Td3liteTop::units_of(Top& top) {
       {"pcie_bridge", &top.pcie_.stats()}};
 }
 
+sc_time Td3liteTop::host_now() const {
+  return sc_core::sc_time_stamp() + qk_.get_local_time();
+}
+
 void Td3liteTop::begin_iteration(int64_t step) {
   if (tracer_) {
     const modules::TraceConfig& t = config_.trace;
     tracer_->set_active(step >= t.first_iteration && step < t.first_iteration + t.iterations);
   }
-  stages_at_start_ = controller_.stage_cycles();
-  pcie_at_start_ = pcie_.link_ps();
-  host_at_start_ = host_ps_;
-  for (const auto& [name, stats] : units_of(*this)) actions_at_start_[name] = stats->actions();
   trained_ = false;
 }
 
@@ -180,7 +181,7 @@ void Td3liteTop::host_step(double measured_seconds) {
   const double seconds =
       config_.hw.host.step_time == "measured" ? measured_seconds : config_.env.host_step_us * 1e-6;
   const uint64_t ps = static_cast<uint64_t>(std::llround(seconds * 1e12));
-  const sc_time start = sc_core::sc_time_stamp() + qk_.get_local_time();
+  const sc_time start = host_now();
   host_ps_ += ps;
   qk_.inc(sc_time::from_value(ps));
   if (tracer_) {
@@ -193,13 +194,7 @@ void Td3liteTop::host_step(double measured_seconds) {
 
 void Td3liteTop::store(const std::vector<float>& s, const std::vector<float>& a, float r,
                        const std::vector<float>& s2, bool terminated) {
-  std::vector<float> t;
-  t.reserve(2 * s.size() + a.size() + 2);
-  t.insert(t.end(), s.begin(), s.end());
-  t.insert(t.end(), a.begin(), a.end());
-  t.push_back(r);
-  t.insert(t.end(), s2.begin(), s2.end());
-  t.push_back(terminated ? 1.0f : 0.0f);
+  const std::vector<float> t = td3::pack_transition(s, a, r, s2, terminated);
   sc_time local = qk_.get_local_time();
   pcie_.write(modules::Controller::kTransition, t.data(), t.size() * sizeof(float), local);
   qk_.set(local);
@@ -215,32 +210,65 @@ void Td3liteTop::train() {
   sync();
 }
 
-IterationTime Td3liteTop::end_iteration() {
+IterationTime Td3liteTop::since_mark() {
   IterationTime t;
-  for (int s = 0; s < td3::kStageCount; ++s) {
-    t.stage_cycles[s] = controller_.stage_cycles()[s] - stages_at_start_[s];
+  const std::array<uint64_t, td3::kStageCount>& stages = controller_.stage_cycles();
+  for (int s = 0; s < td3::kStageCount; ++s) t.stage_cycles[s] = stages[s] - stages_at_mark_[s];
+  t.pcie_ps = pcie_.link_ps() - pcie_at_mark_;
+  t.host_ps = host_ps_ - host_at_mark_;
+  const sc_time now = host_now();
+  t.elapsed_ps = (now - time_at_mark_).value();
+  stages_at_mark_ = stages;
+  pcie_at_mark_ = pcie_.link_ps();
+  host_at_mark_ = host_ps_;
+  time_at_mark_ = now;
+  return t;
+}
+
+void Td3liteTop::add_actions_since_mark(bool training) {
+  for (const auto& [name, stats] : units_of(*this)) {
+    std::map<std::string, uint64_t>& before = actions_at_mark_[name];
+    for (const auto& [action, count] : stats->actions()) {
+      if (training) training_actions_[name][action] += count - before[action];
+      before[action] = count;
+    }
   }
-  t.pcie_ps = pcie_.link_ps() - pcie_at_start_;
-  t.host_ps = host_ps_ - host_at_start_;
+}
+
+void Td3liteTop::end_iteration() {
+  const IterationTime t = since_mark();
   last_ = t;
   all_total_ += t;
   ++all_iterations_;
   if (trained_) {
     training_total_ += t;
     ++training_iterations_;
-    for (const auto& [name, stats] : units_of(*this)) {
-      const auto& before = actions_at_start_[name];
-      for (const auto& [action, count] : stats->actions()) {
-        const auto was = before.find(action);
-        training_actions_[name][action] += count - (was == before.end() ? 0 : was->second);
-      }
-    }
   }
-  return t;
+  add_actions_since_mark(trained_);
+  last_trained_ = trained_;
+}
+
+void Td3liteTop::fence() {
+  if (controller_.flow() == modules::Flow::overlapped) {
+    uint32_t status = 0;
+    sc_time local = qk_.get_local_time();
+    pcie_.read(modules::Controller::kFence, &status, sizeof status, local);
+    qk_.set(local);
+    sync();
+  }
+  const IterationTime t = since_mark();
+  all_total_ += t;
+  if (last_trained_) training_total_ += t;
+  add_actions_since_mark(last_trained_);
+}
+
+double Td3liteTop::seconds(const IterationTime& t) const {
+  return controller_.flow() == modules::Flow::overlapped ? t.elapsed_seconds()
+                                                         : t.busy_seconds(config_.hw.clock_mhz);
 }
 
 double Td3liteTop::fips() const {
-  const double s = training_total_.seconds(config_.hw.clock_mhz);
+  const double s = seconds(training_total_);
   return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
 }
 
@@ -251,10 +279,14 @@ json Td3liteTop::report() const {
   r["clock_mhz"] = mhz;
   r["training_iterations"] = training_iterations_;
   r["fips"] = fips();
-  r["seconds_per_iteration"] = training_total_.seconds(mhz) / n;
+  r["flow"] = controller_.flow() == modules::Flow::overlapped ? "overlapped" : "sequential";
+  r["seconds_per_iteration"] = seconds(training_total_) / n;
+  // The busy time of all phases, summed: the elapsed time in the sequential flow, more than it in
+  // the overlapped one (the difference is the overlap).
+  r["busy_seconds_per_iteration"] = training_total_.busy_seconds(mhz) / n;
   // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
   // when every cycle the model spends is accounted to a phase.
-  r["all_iterations"] = {{"count", all_iterations_}, {"seconds", all_total_.seconds(mhz)}};
+  r["all_iterations"] = {{"count", all_iterations_}, {"seconds", seconds(all_total_)}};
   r["kernel_seconds"] = body_end_.to_seconds();
   json phases, stages;
   double total = 0;
@@ -400,7 +432,7 @@ json Td3liteTop::power() const {
       {"gradient_buffer", bram("gradient_buffer")},
       {"pcie_bridge", n("pcie_bridge", "bytes") * e.pcie_pj_per_byte},
   };
-  const double seconds = training_total_.seconds(config_.hw.clock_mhz);
+  const double seconds = this->seconds(training_total_);
   json units;
   double dynamic = 0;
   for (const auto& [name, pj] : picojoules) {
@@ -422,6 +454,8 @@ json Td3liteTop::save() const {
   j["training_stage_cycles"] = training_total_.stage_cycles;
   j["training_host_ps"] = training_total_.host_ps;
   j["training_pcie_ps"] = training_total_.pcie_ps;
+  j["training_elapsed_ps"] = training_total_.elapsed_ps;
+  j["all_elapsed_ps"] = all_total_.elapsed_ps;
   j["training_iterations"] = training_iterations_;
   j["all_stage_cycles"] = all_total_.stage_cycles;
   j["all_host_ps"] = all_total_.host_ps;
@@ -441,10 +475,16 @@ void Td3liteTop::restore(const json& j) {
   training_total_.stage_cycles = j["training_stage_cycles"];
   training_total_.host_ps = j["training_host_ps"];
   training_total_.pcie_ps = j["training_pcie_ps"];
+  // Checkpoints from before the elapsed time was kept were sequential: their phases add up.
+  const auto elapsed = [this](const IterationTime& t) {
+    return t.host_ps + t.pcie_ps + t.accelerator_cycles() * clock_.period_ps();
+  };
+  training_total_.elapsed_ps = j.value("training_elapsed_ps", elapsed(training_total_));
   training_iterations_ = j["training_iterations"];
   all_total_.stage_cycles = j["all_stage_cycles"];
   all_total_.host_ps = j["all_host_ps"];
   all_total_.pcie_ps = j["all_pcie_ps"];
+  all_total_.elapsed_ps = j.value("all_elapsed_ps", elapsed(all_total_));
   all_iterations_ = j["all_iterations"];
   host_ps_ = j["host_ps"];
   pcie_.restore_link_ps(j["pcie_ps"]);
@@ -455,6 +495,8 @@ void Td3liteTop::restore(const json& j) {
   // Checkpoints from before power was windowed have no training counts: they start from zero.
   training_actions_ =
       j.contains("training_actions") ? j["training_actions"].get<Actions>() : Actions{};
+  since_mark();  // the next iteration counts from the restored counters
+  add_actions_since_mark(false);
 }
 
 }  // namespace td3sim

@@ -10,10 +10,13 @@
 //                                            └─> weight_buffer, intermediate_buffer,
 //                                                gradient_buffer
 //
-// The host side runs in one SC_THREAD (run()): the caller's loop steps MuJoCo and calls
-// decide / store / train, each a PCIe transaction; the host owns the TLM quantum keeper and
-// charges its own step time. Every full iteration's time is split into phases (host, PCIe and
-// the controller's stages), so FIPS and the breakdown come out of the model.
+// Two processes run: the host's SC_THREAD (run()), whose loop (env_bridge/host_loop.h) steps
+// MuJoCo and calls decide / store / train through this top's AgentPort, each a PCIe
+// transaction, and the controller's SC_THREAD, which serves them. The host owns a TLM quantum
+// keeper and charges its own step time. Each full iteration's time is measured on the kernel's
+// clock (elapsed) and split into busy time by phase (host, PCIe and the controller's stages): in
+// the sequential flow the phases follow one another and sum to the elapsed time; in the
+// overlapped flow they overlap, and FIPS comes from the elapsed time.
 
 #include <array>
 #include <cstdint>
@@ -27,6 +30,7 @@
 
 #include <tlm_utils/tlm_quantumkeeper.h>  // needs <systemc> first
 
+#include "env_bridge/host_loop.h"
 #include "env_bridge/pcie_bridge.h"
 #include "modules/bram_buffer.h"
 #include "modules/controller.h"
@@ -45,9 +49,13 @@ namespace td3sim {
 struct IterationTime {
   std::array<uint64_t, td3::kStageCount> stage_cycles{};
   uint64_t host_ps = 0, pcie_ps = 0;
+  uint64_t elapsed_ps = 0;  // on the kernel's clock, from the end of the previous iteration
 
   uint64_t accelerator_cycles() const;
-  double seconds(double clock_mhz) const;
+  // The busy time of every phase, summed (the elapsed time when the phases do not overlap,
+  // computed at the exact clock frequency).
+  double busy_seconds(double clock_mhz) const;
+  double elapsed_seconds() const { return static_cast<double>(elapsed_ps) * 1e-12; }
   // Cycles by reporting phase: host, pcie, then td3::Phase (host and PCIe converted at the
   // accelerator clock, so every phase is in one unit).
   std::vector<std::pair<std::string, double>> phase_cycles(double clock_mhz) const;
@@ -55,7 +63,7 @@ struct IterationTime {
   IterationTime& operator+=(const IterationTime& o);
 };
 
-class Td3liteTop : public sc_core::sc_module {
+class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
  public:
   // `trace_path`: where the VCD goes when config.trace.enabled.
   Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Agent& agent,
@@ -65,15 +73,23 @@ class Td3liteTop : public sc_core::sc_module {
   // One call per process: SystemC elaborates once.
   void run(const std::function<void()>& body);
 
-  // The host's side of one full iteration, in order. step: the full iteration's index.
-  void begin_iteration(int64_t step);
-  std::vector<float> decide(const std::vector<float>& obs, bool random);
-  void host_step(double measured_seconds);
+  // env::AgentPort: the host's side of one full iteration, in order (step: its index). Each
+  // iteration's time runs from the end of the previous one; end_iteration adds it to the totals
+  // (the training totals for a training iteration); fence waits for the controller (a PCIe read
+  // in the overlapped flow; nothing to wait for in the sequential one) and adds the time to the
+  // last iteration's totals.
+  void begin_iteration(int64_t step) override;
+  std::vector<float> decide(const std::vector<float>& obs, bool random) override;
+  void host_step(double measured_seconds) override;
   void store(const std::vector<float>& s, const std::vector<float>& a, float r,
-             const std::vector<float>& s2, bool terminated);
-  void train();
-  // Ends the iteration; returns its time and adds it to the totals (training iterations only).
-  IterationTime end_iteration();
+             const std::vector<float>& s2, bool terminated) override;
+  void train() override;
+  void end_iteration() override;
+  void fence() override;
+
+  // The seconds an IterationTime counts for in this flow: the busy sum (sequential) or the
+  // elapsed time (overlapped).
+  double seconds(const IterationTime& t) const;
 
   const IterationTime& training_total() const { return training_total_; }
   int64_t training_iterations() const { return training_iterations_; }
@@ -121,14 +137,19 @@ class Td3liteTop : public sc_core::sc_module {
   sc_core::sc_time body_end_;  // the kernel's time when the host's loop ended
   void host_thread();
 
-  // The iteration in progress: the counters at its start.
-  std::array<uint64_t, td3::kStageCount> stages_at_start_{};
-  uint64_t pcie_at_start_ = 0, host_ps_ = 0, host_at_start_ = 0;
-  bool trained_ = false;
-  // Each unit's action counts at the iteration's start, and summed over the training iterations
-  // (the window of FIPS and power; the random start steps are not in it).
+  // The counters at the end of the previous iteration (or fence): each iteration counts what
+  // happened since.
+  sc_core::sc_time host_now() const;  // the kernel's time plus the host's local offset
+  IterationTime since_mark();         // the time since the mark; moves the mark
+  void add_actions_since_mark(bool training);
+  std::array<uint64_t, td3::kStageCount> stages_at_mark_{};
+  uint64_t pcie_at_mark_ = 0, host_ps_ = 0, host_at_mark_ = 0;
+  sc_core::sc_time time_at_mark_;
+  bool trained_ = false, last_trained_ = false;
+  // Each unit's action counts at the mark, and summed over the training iterations (the window
+  // of FIPS and power; the random start steps are not in it).
   using Actions = std::map<std::string, std::map<std::string, uint64_t>>;
-  Actions actions_at_start_, training_actions_;
+  Actions actions_at_mark_, training_actions_;
   IterationTime last_, training_total_, all_total_;
   int64_t training_iterations_ = 0, all_iterations_ = 0;
 };

@@ -29,12 +29,8 @@ json finite_or_null(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
 }
 
-std::vector<float> to_float(const std::vector<double>& v) {
-  return {v.begin(), v.end()};
-}
-std::vector<double> to_double(const std::vector<float>& v) {
-  return {v.begin(), v.end()};
-}
+using env::to_double;
+using env::to_float;
 
 // Keeps the first `rows` data rows (after the header) of a CSV file: what a checkpoint saw.
 void truncate_csv(const fs::path& path, int64_t rows) {
@@ -43,47 +39,6 @@ void truncate_csv(const fs::path& path, int64_t rows) {
   for (int64_t n = -1; n < rows && std::getline(in, line); ++n) text += line + "\n";
   in.close();
   write_file_atomic(path.string(), text);
-}
-
-// One full iteration of Algorithm 1 (paper Fig. 3): decision, env step, store, and one
-// training iteration once the random start steps are over. With `top` each part crosses the
-// modelled accelerator; without, the golden agent does it directly. Both compute the same.
-struct Iteration {
-  env::StepResult result;
-  std::vector<float> next_obs;
-  bool trained = false;
-};
-
-Iteration full_iteration(env::Environment& env, td3::Agent& agent, Td3liteTop* top,
-                         const std::vector<float>& obs, int64_t step) {
-  const bool random = step < agent.config().start_steps;
-  Iteration it;
-  if (top) top->begin_iteration(step);
-  const std::vector<float> a = top      ? top->decide(obs, random)
-                               : random ? agent.random_action()
-                                        : agent.explore(obs);
-  const auto t0 = std::chrono::steady_clock::now();
-  it.result = env.step(to_double(a));
-  if (top) {
-    top->host_step(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  it.next_obs = to_float(it.result.obs);
-  const float r = static_cast<float>(it.result.reward);
-  if (top) {
-    top->store(obs, a, r, it.next_obs, it.result.terminated);
-  } else {
-    agent.store(obs, a, r, it.next_obs, it.result.terminated);
-  }
-  it.trained = !random;
-  if (it.trained) {
-    if (top) {
-      top->train();
-    } else {
-      agent.train();
-    }
-  }
-  if (top) top->end_iteration();
-  return it;
 }
 
 // trace.path, or where the command puts its trace by default: trace.vcd in a run's directory,
@@ -121,11 +76,13 @@ class Trainer {
         env_(env::Environment::make(config.env)),
         eval_env_(env::Environment::make(config.env)),
         agent_(config.td3, env_->spec().obs_dim, env_->spec().act_dim, max_action(*env_),
-               config.seed) {
+               config.seed),
+        golden_(agent_) {
     if (config.run.model == "systemc") {
       top_ = std::make_unique<Td3liteTop>("td3lite", config, agent_,
                                           trace_path(config, dir_ / "trace.vcd"));
     }
+    port_ = top_ ? static_cast<env::AgentPort*>(top_.get()) : &golden_;
   }
 
   bool run(const TrainOptions& options) {
@@ -156,9 +113,10 @@ class Trainer {
 
     while (!budget_spent()) {
       if (options.stop && options.stop->load()) break;
-      Iteration it = full_iteration(*env_, agent_, top_.get(), obs_, step_);
+      const env::Iteration it =
+          env::full_iteration(*env_, *port_, obs_, step_, agent_.config().start_steps);
       const env::StepResult& r = it.result;
-      obs_ = std::move(it.next_obs);
+      obs_ = it.next_obs;
       episode_return_ += r.reward;
       ++episode_length_;
       if (top_ && it.trained && top_->training_iterations() % config_.run.cycles_every == 0) {
@@ -214,7 +172,7 @@ class Trainer {
     const double mhz = config_.hw.clock_mhz;
     std::string row = std::to_string(step_);
     char cell[40];
-    std::snprintf(cell, sizeof cell, ",%.10g", t.seconds(mhz) * mhz * 1e6);
+    std::snprintf(cell, sizeof cell, ",%.10g", top_->seconds(t) * mhz * 1e6);
     row += cell;
     for (const auto& [name, cycles] : t.phase_cycles(mhz)) {
       std::snprintf(cell, sizeof cell, ",%.10g", cycles);
@@ -225,6 +183,7 @@ class Trainer {
   }
 
   void evaluate() {
+    port_->fence();
     const int n = config_.run.eval_episodes;
     double sum = 0, sum_sq = 0, lo = HUGE_VAL, hi = -HUGE_VAL, length = 0;
     for (int e = 0; e < n; ++e) {
@@ -278,6 +237,7 @@ class Trainer {
   }
 
   void write_summary(double seconds, int64_t steps_done) {
+    port_->fence();
     json s;
     s["env"] = config_.env.name;
     s["model"] = config_.run.model;
@@ -337,6 +297,7 @@ class Trainer {
   }
 
   void save_checkpoint() {
+    port_->fence();
     // The rows the checkpoint counts must be on disk before it is.
     for (const char* f : csv_files()) fsync_file((dir_ / f).string());
     CheckpointWriter w(dir_.string());
@@ -525,7 +486,9 @@ class Trainer {
   fs::path dir_;
   std::unique_ptr<env::Environment> env_, eval_env_;
   td3::Agent agent_;
+  env::GoldenPort golden_;
   std::unique_ptr<Td3liteTop> top_;  // --model systemc
+  env::AgentPort* port_;             // the top, or the golden agent
   std::vector<float> obs_;
   std::vector<std::pair<std::string, int64_t>> csv_rows_;  // a resumed checkpoint's row counts
   int64_t step_ = 0, episode_ = 0, metrics_rows_ = 0, eval_rows_ = 0, cycles_rows_ = 0;
@@ -591,10 +554,10 @@ json estimate(const Config& config, int64_t iterations, int64_t fill) {
     std::chrono::steady_clock::time_point start;
     for (int64_t step = 0; step < fill + iterations; ++step) {
       if (step == fill) start = std::chrono::steady_clock::now();
-      Iteration it = full_iteration(*env, agent, &top, obs, step);
-      obs = it.result.terminated || it.result.truncated ? to_float(env->reset())
-                                                        : std::move(it.next_obs);
+      const env::Iteration it = env::full_iteration(*env, top, obs, step, fill);
+      obs = it.result.terminated || it.result.truncated ? to_float(env->reset()) : it.next_obs;
     }
+    top.fence();
     wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   });
   json r = top.report();

@@ -353,6 +353,135 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
   EXPECT_EQ(cycles.rows.size(), 2100u);
 }
 
+// ---- the controller's flows -------------------------------------------------------------------
+
+// The five calibrated U50 designs and the default hardware, in the sequential flow: FIPS, cycles
+// per iteration and the resource totals as the passive controller (HEAD 5454089) gave them, for
+// `estimate --env hopper -n 4 --fill 300 --seed 1`. The active controller must not move them.
+TEST(SystemC, TheShippedDesignsKeepTheirNumbersInTheSequentialFlow) {
+  struct Recorded {
+    const char* hw;
+    const char* variant;
+    double fips, cycles, ff, lut, bram36, dsp;
+  };
+  const Recorded recorded[] = {
+      {"u50/td3_ori", "td3_ori", 584.2177076397702, 273870.50735999999, 639408, 731728, 752, 3764},
+      {"u50/ts1", "ts1", 558.08338774939364, 286695.50735999999, 639408, 731728, 752, 3764},
+      {"u50/bfp24", "bfp24", 999.93120873256396, 160011.00735999999, 662680, 1121884, 624, 2900},
+      {"u50/bfp12", "bfp12", 2805.9587935803738, 57021.507360000003, 1188327.7, 1979135.67, 496,
+       2237},
+      {"u50/td3lite", "bfp12_ts1", 2715.2696605168398, 58926.007360000003, 1188327.7, 1979135.67,
+       496, 2237},
+      {"", "", 93.130843197669051, 1718013.0073600002, 151095, 179806, 2544, 268},
+  };
+  for (const Recorded& d : recorded) {
+    const std::string design =
+        *d.hw ? std::string(" --hw ") + d.hw + " --variant " + d.variant : std::string();
+    int code = 0;
+    const std::string out =
+        capture("estimate --env hopper -n 4 --fill 300 --seed 1 --json" + design, &code);
+    ASSERT_EQ(code, 0) << out;
+    const json r = json::parse(out);
+    const std::string name = *d.hw ? d.hw : "default";
+    EXPECT_EQ(r["flow"], "sequential") << name;
+    EXPECT_NEAR(r["fips"].get<double>(), d.fips, 1e-12 * d.fips) << name;
+    EXPECT_NEAR(r["cycles_per_iteration"]["total"].get<double>(), d.cycles, 1e-12 * d.cycles)
+        << name;
+    const json& total = r["resources"]["total"];
+    EXPECT_NEAR(total["ff"].get<double>(), d.ff, 1e-9 * d.ff) << name;
+    EXPECT_NEAR(total["lut"].get<double>(), d.lut, 1e-9 * d.lut) << name;
+    EXPECT_NEAR(total["bram36"].get<double>(), d.bram36, 1e-9 * d.bram36) << name;
+    EXPECT_NEAR(total["dsp"].get<double>(), d.dsp, 1e-9 * d.dsp) << name;
+  }
+}
+
+// A tiny run in the overlapped flow, its cycles.csv read back. policy_delay 10^6: no iteration
+// steps the actor, so every decision may be served at the training iteration's first stage
+// boundary after it arrived.
+Csv overlapped_cycles(const std::string& name, const std::string& extra) {
+  const fs::path dir = fresh(name);
+  int code = 0;
+  const std::string out = capture(
+      "run --env hopper --variant bfp12 --seed 1 --model systemc --out " + dir.string() +
+          " --steps 80 --set td3.start_steps=20 --set td3.replay_capacity=1000"
+          " --set td3.policy_delay=1000000 --set hw.flow=overlapped --set run.eval_every=100000"
+          " --set run.eval_episodes=1 --set run.checkpoint_every=0 --set run.progress_seconds=0" +
+          extra,
+      &code);
+  EXPECT_EQ(code, 0) << out;
+  return read_csv(dir / "cycles.csv");
+}
+
+// PCIe transfers of the tiny system in cycles (Gen3 ×16 at 85%, 1 µs each).
+double pcie_cycles(double bytes) {
+  const double bandwidth = 8e9 * 128 / 130 / 8 * 16 * 0.85;
+  return static_cast<double>(std::llround(1e6 + bytes / bandwidth * 1e12)) * 160 / 1e6;
+}
+
+// Host-bound (a 50 µs MuJoCo step, 8000 cycles, against ~2000 of training): the training of
+// step t runs beside the host's step t+1, so an iteration takes the host's chain only. The
+// decision of t+1 arrives P(s) after the doorbell of t and waits for the next stage boundary:
+// the end of target_actor_fw (the store of t was done while the doorbell crossed).
+TEST(SystemC, OverlappedFlowHidesTrainingBehindAHostBoundLoop) {
+  const Csv cycles = overlapped_cycles("overlap_host",
+                                       " --set td3.hidden=[8,8] --set td3.batch_size=8"
+                                       " --set env.host_step_us=50" +
+                                           std::string(kTinyHardware));
+  ASSERT_EQ(cycles.rows.size(), 60u);
+  const double sample = std::ceil((B * 2 + B * 3 * 12) / 16.0) + 64 + std::ceil(108 / 32.0);
+  const double boundary = sample + forward(B, kActor);
+  ASSERT_GT(boundary, pcie_cycles(44));  // the decision arrives within target_actor_fw
+  const double decision = 1 + forward(1, kActor) + std::ceil(3 * 12 / 16.0);
+  const double period =
+      boundary + decision + pcie_cycles(12) + 8000 + pcie_cycles(108) + pcie_cycles(4);
+  for (size_t i = 3; i < cycles.rows.size(); ++i) {
+    EXPECT_NEAR(cycles.rows[i][1], period, 1e-6) << "row " << i;
+  }
+  // The same iterations sequentially take the host chain plus all the accelerator's work.
+  double accelerator = 0;
+  for (size_t c = 4; c < cycles.rows.back().size(); ++c) accelerator += cycles.rows.back()[c];
+  EXPECT_GT(accelerator, 1000.0);
+  EXPECT_LT(cycles.rows.back()[1], cycles.rows.back()[2] + cycles.rows.back()[3] + accelerator);
+}
+
+// Accelerator-bound (no host step; training longer than the host's PCIe chain): the controller
+// never waits, so an iteration takes exactly its accelerator cycles.
+TEST(SystemC, OverlappedFlowKeepsTheAcceleratorBusyWhenTrainingIsLonger) {
+  const Csv cycles = overlapped_cycles("overlap_accel",
+                                       " --set td3.hidden=[64,64] --set td3.batch_size=64"
+                                       " --set env.host_step_us=0");
+  ASSERT_EQ(cycles.rows.size(), 60u);
+  for (size_t i = 3; i < cycles.rows.size(); ++i) {
+    const std::vector<double>& v = cycles.rows[i];
+    double accelerator = 0;
+    for (size_t c = 4; c < v.size(); ++c) accelerator += v[c];
+    EXPECT_GT(accelerator, 4 * v[3]) << "row " << i;  // training outlasts the PCIe chain
+    EXPECT_NEAR(v[1], accelerator, 1e-6) << "row " << i;
+  }
+}
+
+TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
+  const fs::path sequential = fresh("flow_sequential"), overlapped = fresh("flow_overlapped");
+  int code = 0;
+  capture(tiny_run(sequential, "systemc"), &code);
+  ASSERT_EQ(code, 0);
+  capture(tiny_run(overlapped, "systemc") + " --set hw.flow=overlapped", &code);
+  ASSERT_EQ(code, 0);
+  testing_support::expect_same_results(sequential, overlapped, /*same_model=*/false);
+  const json a = json::parse(read(sequential / "summary.json"))["accelerator"],
+             b = json::parse(read(overlapped / "summary.json"))["accelerator"];
+  EXPECT_EQ(b["flow"], "overlapped");
+  // The same work in less time: every stage's cycles agree (the last random step's store falls
+  // into the training window when it is posted), the iteration is shorter.
+  for (const auto& [stage, cycles] : a["cycles_per_iteration"]["by_stage"].items()) {
+    const double c = cycles.get<double>();
+    EXPECT_NEAR(b["cycles_per_iteration"]["by_stage"][stage].get<double>(), c, 1e-3 * c) << stage;
+  }
+  EXPECT_GT(b["fips"].get<double>(), a["fips"].get<double>());
+  EXPECT_LT(b["seconds_per_iteration"].get<double>(),
+            b["busy_seconds_per_iteration"].get<double>());
+}
+
 // ---- the VCD trace ------------------------------------------------------------------------------
 
 TEST(SystemC, TheTraceGoesIntoTheRunDirectoryByDefault) {

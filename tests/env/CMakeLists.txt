@@ -1,1 +1,1 @@
-td3sim_add_test(env_test SOURCES env_test.cc fingerprint_test.cc LIBS td3sim_env_bridge mujoco::mujoco SYSTEMC)
+td3sim_add_test(env_test SOURCES env_test.cc fingerprint_test.cc LIBS td3sim_env mujoco::mujoco)
