@@ -8,8 +8,8 @@
 namespace td3sim::modules {
 
 BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
-                       const ClockDomain& clock)
-    : sc_module(name), config_(config), clock_(clock) {
+                       const ClockDomain& clock, Tracer* tracer, int trace_value)
+    : sc_module(name), config_(config), clock_(clock), tracer_(tracer), trace_value_(trace_value) {
   if (config.capacity_kib < 0 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
     throw std::invalid_argument(std::string(basename()) +
                                 ": capacity_kib >= 0, word_bits and ports >= 1, latency >= 0");
@@ -68,18 +68,29 @@ Resources BramBuffer::resources() const {
 }
 
 void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+  OccupancyExtension* occupancy = nullptr;
+  trans.get_extension(occupancy);
   const int64_t bytes = trans.get_data_length();
   const uint64_t c = cycles(bytes);
   if (trans.is_read()) {
     stats_.count("bytes_read", static_cast<uint64_t>(bytes));
   } else if (trans.is_write()) {
     stats_.count("bytes_written", static_cast<uint64_t>(bytes));
-  } else {
+  } else if (!occupancy || bytes != 0) {
     trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
     return;
   }
   stats_.busy(c);
   delay += clock_.time(c);
+  if (occupancy) {
+    if (occupancy->drain) drain();
+    release(occupancy->release);
+    fill(occupancy->fill);
+    if (tracer_) {
+      tracer_->value(trace_value_, sc_core::sc_time_stamp() + delay,
+                     static_cast<uint64_t>(occupancy_bytes()));
+    }
+  }
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 }
 

@@ -4,9 +4,10 @@
 // words through `ports` ports, one word per port per cycle, after `latency` cycles; the cycles
 // are added to the delay. The data stay in the agent's matrices (the golden state), which the
 // buffer holds by reference: it models capacity, placement (named regions), occupancy and port
-// traffic, not storage. A region that does not fit is an error at construction.
+// traffic, not storage. A region that does not fit is an error at construction. An access's
+// OccupancyExtension (modules/unit_protocol.h) fills, releases or drains the dynamic part; a
+// tracer, when given, gets the occupancy as value `trace_value` whenever it changes.
 
-#include <tlm_utils/simple_target_socket.h>
 #include <algorithm>
 #include <string>
 #include <systemc>
@@ -14,7 +15,9 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/tracer.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
@@ -38,9 +41,10 @@ struct BramConfig {
 
 class BramBuffer : public sc_core::sc_module {
  public:
-  tlm_utils::simple_target_socket<BramBuffer> socket{"socket"};
+  UnitTargetSocket<BramBuffer> socket{"socket"};
 
-  BramBuffer(sc_core::sc_module_name name, const BramConfig& config, const ClockDomain& clock);
+  BramBuffer(sc_core::sc_module_name name, const BramConfig& config, const ClockDomain& clock,
+             Tracer* tracer = nullptr, int trace_value = 0);
 
   // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
   void reserve(const std::string& region, int64_t bytes);
@@ -75,6 +79,8 @@ class BramBuffer : public sc_core::sc_module {
 
   BramConfig config_;
   ClockDomain clock_;
+  Tracer* tracer_;
+  int trace_value_;
   UnitStats stats_;
   int64_t reserved_ = 0, dynamic_ = 0, peak_ = 0;
   bool warned_ = false;

@@ -47,15 +47,25 @@ bool is_bfp(const numerics::NumberFormat& f) {
   return f.kind != numerics::Kind::fp32;
 }
 
+OccupancyExtension filling(int64_t bytes) {
+  OccupancyExtension o;
+  o.fill = bytes;
+  return o;
+}
+
+OccupancyExtension draining() {
+  OccupancyExtension o;
+  o.drain = true;
+  return o;
+}
+
 }  // namespace
 
 Controller::Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-                       std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads,
-                       Flow flow)
+                       Tracer* tracer, bool parallel_heads, Flow flow)
     : sc_module(name),
       agent_(agent),
       clock_(clock),
-      buffers_(buffers),
       tracer_(tracer),
       parallel_heads_(parallel_heads),
       flow_(flow) {
@@ -70,9 +80,10 @@ sc_time Controller::now() const {
 }
 
 uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
-  sc_time delay = sc_core::SC_ZERO_TIME;
+  const uint64_t start = local_ + offset;  // the unit sees the request's time as its delay
+  sc_time delay = clock_.time(start);
   units[static_cast<size_t>(u)]->b_transport(p, delay);
-  const uint64_t cycles = clock_.cycles(delay);
+  const uint64_t cycles = clock_.cycles(delay) - start;
   if (tracer_ && cycles > 0) {
     tracer_->busy(static_cast<int>(u), now() + clock_.time(offset),
                   now() + clock_.time(offset + cycles));
@@ -89,25 +100,35 @@ uint64_t Controller::send(Unit u, uint64_t offset) {
   return cycles;
 }
 
-uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset) {
-  if (bytes <= 0) return 0;
-  memory_payload_.set_command(command);
-  memory_payload_.set_address(0);
-  memory_payload_.set_data_ptr(nullptr);  // the data are the agent's matrices
-  memory_payload_.set_data_length(static_cast<unsigned int>(bytes));
-  memory_payload_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  return transport(buffer, memory_payload_, offset);
+uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset,
+                            const OccupancyExtension& occupancy) {
+  const bool occupies = occupancy.fill != 0 || occupancy.release != 0 || occupancy.drain;
+  if (bytes <= 0 && !occupies) return 0;
+  tlm::tlm_generic_payload& p = memory_payload_;
+  p.set_command(bytes > 0 ? command : tlm::TLM_IGNORE_COMMAND);
+  p.set_address(0);
+  p.set_data_ptr(nullptr);  // the data are the agent's matrices (unit_protocol.h)
+  p.set_data_length(static_cast<unsigned int>(std::max<int64_t>(bytes, 0)));
+  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+  *occupancy_ = occupancy;
+  if (occupies) p.set_extension(occupancy_.get());
+  const uint64_t cycles = transport(buffer, p, offset);
+  if (occupies) p.clear_extension(occupancy_.get());
+  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
+    throw std::runtime_error(std::string("controller: ") + unit_name(buffer) +
+                             " refused an access");
+  }
+  return cycles;
+}
+
+void Controller::occupy(Unit buffer, const OccupancyExtension& change) {
+  memory(buffer, tlm::TLM_IGNORE_COMMAND, 0, 0, change);
 }
 
 void Controller::advance(uint64_t cycles) {
   local_ += cycles;
   if (current_stage_ >= 0) stage_cycles_[current_stage_] += cycles;
-  if (tracer_) {
-    tracer_->value(kTraceOp, now(), kNone);
-    tracer_->value(kTraceWeightBytes, now(), buffers_[0]->occupancy_bytes());
-    tracer_->value(kTraceIntermediateBytes, now(), buffers_[1]->occupancy_bytes());
-    tracer_->value(kTraceGradientBytes, now(), buffers_[2]->occupancy_bytes());
-  }
+  if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
 bool Controller::transient_stage() const {
@@ -134,12 +155,14 @@ void Controller::join_heads() {
 
 void Controller::close_stage() {
   join_heads();
-  buffers_[1]->release(transient_);
+  OccupancyExtension dead;
+  dead.release = transient_;
   transient_ = 0;
   if (current_stage_ == static_cast<int>(Stage::critic_bp)) {
-    buffers_[1]->release(critic_fw_);
+    dead.release += critic_fw_;
     critic_fw_ = 0;
   }
+  occupy(Unit::intermediate_buffer, dead);
   current_stage_ = -1;
   if (tracer_) {
     tracer_->value(kTracePhase, now(), 0);
@@ -197,15 +220,14 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
   if (grad) {
     slowest = std::max(
         slowest, memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes + b_bytes, at));
-    slowest = std::max(slowest, memory(Unit::gradient_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, at));
-    buffers_[2]->fill(c_bytes);
+    slowest = std::max(slowest, memory(Unit::gradient_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, at,
+                                       filling(c_bytes)));
   } else {
     const uint64_t read = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes, at);
-    const uint64_t inter =
-        read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes, at + read);
+    const uint64_t inter = read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, c_bytes,
+                                         at + read, filling(c_bytes));
     slowest =
         std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes, at)});
-    buffers_[1]->fill(c_bytes);
     if (transient_stage()) transient_ += c_bytes;
     if (current_stage_ == static_cast<int>(Stage::critic_fw)) critic_fw_ += c_bytes;
   }
@@ -252,7 +274,7 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
   const uint64_t weights =
       weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
                             f.elements * f.words_written * kWord, weight_reads);
-  if (optimizer) buffers_[2]->drain();
+  if (optimizer) occupy(Unit::gradient_buffer, draining());
   advance(std::max({unit, grads, weights}));
 }
 
@@ -276,8 +298,8 @@ void Controller::sample(const td3::SampleOp& s) {
   op.sample = s;
   const uint64_t hbm_cycles = send(Unit::hbm);
   const int64_t bytes = s.transitions * s.bytes_per_transition;
-  const uint64_t write = memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, bytes);
-  buffers_[1]->fill(bytes);
+  const uint64_t write =
+      memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, bytes, 0, filling(bytes));
   if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(hbm_cycles), 0);
   advance(std::max(hbm_cycles, write));
 }
@@ -395,7 +417,7 @@ void Controller::decide(Command& c, bool within_training) {
   serving_decision_ = false;
   if (!within_training) {
     agent_.set_executor(nullptr);
-    buffers_[1]->drain();
+    occupy(Unit::intermediate_buffer, draining());
     critic_fw_ = 0;
   }
   std::memcpy(c.reply, a.data(), a.size() * sizeof(float));
@@ -428,7 +450,7 @@ void Controller::train() {
   agent_.set_executor(nullptr);
   close_stage();
   training_ = false;
-  buffers_[1]->drain();
+  occupy(Unit::intermediate_buffer, draining());
   critic_fw_ = 0;
   advance(0);
 }

@@ -38,16 +38,16 @@
 #include <cstdint>
 #include <deque>
 #include <exception>
+#include <memory>
 #include <systemc>
 #include <unordered_set>
 #include <vector>
 
-#include "modules/bram_buffer.h"
 #include "modules/clock.h"
 #include "modules/costs.h"
-#include "modules/op_extension.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 #include "td3/agent.h"
 
 namespace td3sim::modules {
@@ -92,16 +92,15 @@ class Controller : public sc_core::sc_module, public td3::Executor {
                             kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
 
   tlm_utils::simple_target_socket<Controller> host{"host"};
-  // One initiator socket per Unit, in its order.
-  sc_core::sc_vector<tlm_utils::simple_initiator_socket<Controller>> units{"unit", kUnitCount};
+  // One initiator socket per Unit, in its order, of the unit protocol (unit_protocol.h).
+  sc_core::sc_vector<UnitInitiatorSocket<Controller>> units{"unit", kUnitCount};
 
-  // `buffers`: weight, intermediate, gradient (for occupancy); `tracer` may be null;
+  // `tracer` may be null;
   // `parallel_heads`: the array is split by critic heads (Split::heads), so the two heads' GEMMs
   // run side by side: each head's ops follow one another from the point where the heads fork,
   // and the next other op starts when the slower head is done.
   Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-             std::array<BramBuffer*, 3> buffers, Tracer* tracer, bool parallel_heads = false,
-             Flow flow = Flow::sequential);
+             Tracer* tracer, bool parallel_heads = false, Flow flow = Flow::sequential);
 
   Flow flow() const { return flow_; }
   bool idle() const { return queue_.empty() && running_ == 0; }
@@ -154,7 +153,10 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // (and traces the unit busy for them). send: the op payload, which the unit must accept.
   uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
   uint64_t send(Unit u, uint64_t offset = 0);
-  uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0);
+  // A buffer access of `bytes` (null data: unit_protocol.h) and what it does to occupancy.
+  uint64_t memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset = 0,
+                  const OccupancyExtension& occupancy = {});
+  void occupy(Unit buffer, const OccupancyExtension& change);  // occupancy only, no time
   void advance(uint64_t cycles);  // the thread's local time, and its stage's, move on
   void sync();                    // the kernel's time catches up with the local time
   void begin_stage(td3::Stage s);
@@ -165,12 +167,12 @@ class Controller : public sc_core::sc_module, public td3::Executor {
 
   td3::Agent& agent_;
   ClockDomain clock_;
-  std::array<BramBuffer*, 3> buffers_;
   Tracer* tracer_;
   bool parallel_heads_;
   Flow flow_;
   OpPayload op_;
   tlm::tlm_generic_payload memory_payload_;
+  std::unique_ptr<OccupancyExtension> occupancy_ = std::make_unique<OccupancyExtension>();
   std::vector<float> state_;  // the kState register
   std::array<uint64_t, td3::kStageCount> stage_cycles_{};
 

@@ -11,8 +11,8 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
-#include "modules/op_extension.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
@@ -23,7 +23,7 @@ struct ConverterConfig {
 
 class FpBfpConverter : public sc_core::sc_module {
  public:
-  tlm_utils::simple_target_socket<FpBfpConverter> socket{"socket"};
+  UnitTargetSocket<FpBfpConverter> socket{"socket"};
 
   FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
                  const ClockDomain& clock);

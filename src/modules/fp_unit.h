@@ -14,8 +14,8 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
-#include "modules/op_extension.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
@@ -29,7 +29,7 @@ struct FpUnitConfig {
 
 class FpUnit : public sc_core::sc_module {
  public:
-  tlm_utils::simple_target_socket<FpUnit> socket{"socket"};
+  UnitTargetSocket<FpUnit> socket{"socket"};
 
   FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::FpOp& op) const;

@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "modules/clock.h"
-#include "modules/op_extension.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 #include "td3/replay_buffer.h"
 
 namespace td3sim::modules {
@@ -34,7 +34,7 @@ class HbmReplayBuffer : public sc_core::sc_module {
  public:
   static constexpr uint64_t kTransitionAddress = 0;
 
-  tlm_utils::simple_target_socket<HbmReplayBuffer> socket{"socket"};
+  UnitTargetSocket<HbmReplayBuffer> socket{"socket"};
 
   // Throws std::invalid_argument when the replay buffer does not fit in capacity_gib.
   HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config, const ClockDomain& clock,

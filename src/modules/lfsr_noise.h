@@ -11,8 +11,8 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
-#include "modules/op_extension.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
@@ -24,7 +24,7 @@ struct NoiseConfig {
 
 class LfsrNoise : public sc_core::sc_module {
  public:
-  tlm_utils::simple_target_socket<LfsrNoise> socket{"socket"};
+  UnitTargetSocket<LfsrNoise> socket{"socket"};
 
   LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::NoiseOp& op) const;

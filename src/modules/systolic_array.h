@@ -13,15 +13,15 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
-#include "modules/op_extension.h"
 #include "modules/systolic_array_core.h"
 #include "modules/unit.h"
+#include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
 class SystolicArray : public sc_core::sc_module {
  public:
-  tlm_utils::simple_target_socket<SystolicArray> socket{"socket"};
+  UnitTargetSocket<SystolicArray> socket{"socket"};
 
   SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config, const ClockDomain& clock);
 

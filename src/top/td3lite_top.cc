@@ -48,12 +48,10 @@ IterationTime& IterationTime::operator+=(const IterationTime& o) {
 
 namespace {
 
-modules::Tracer* make_tracer(const Config& c, const std::string& path,
-                             std::unique_ptr<modules::Tracer>& owner) {
+std::unique_ptr<modules::Tracer> make_tracer(const Config& c, const std::string& path) {
   if (!c.trace.enabled) return nullptr;
-  owner = std::make_unique<modules::Tracer>("tracer", path, modules::trace_units(),
-                                            modules::trace_values());
-  return owner.get();
+  return std::make_unique<modules::Tracer>("tracer", path, modules::trace_units(),
+                                           modules::trace_values());
 }
 
 int64_t params(const std::vector<td3::Dense<float>*>& layers) {
@@ -76,24 +74,26 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       config_(config),
       agent_(agent),
       clock_(config.hw.clock_mhz),
+      tracer_(make_tracer(config, trace_path)),
       array_("systolic_array", config.hw.array, clock_),
       converter_("fp_bfp_converter", config.hw.converter, clock_),
       loss_unit_("loss_unit", config.hw.loss_unit, clock_),
       wuu_("wuu", config.hw.wuu, clock_),
       noise_("lfsr_noise", config.hw.noise, clock_),
       hbm_("hbm_replay_buffer", config.hw.hbm, clock_, agent.replay()),
-      weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_),
-      intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_),
-      gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_),
-      controller_("controller", agent, clock_,
-                  {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_},
-                  make_tracer(config, trace_path, tracer_),
+      weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_, tracer_.get(),
+                     modules::kTraceWeightBytes),
+      intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_,
+                           tracer_.get(), modules::kTraceIntermediateBytes),
+      gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_, tracer_.get(),
+                       modules::kTraceGradientBytes),
+      controller_("controller", agent, clock_, tracer_.get(),
                   config.hw.array.split == modules::Split::heads, config.hw.flow),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();
   // The units' target sockets, in the order of modules::Unit.
-  tlm::tlm_target_socket<>* const targets[modules::kUnitCount] = {
+  modules::UnitTargetSocketBase* const targets[modules::kUnitCount] = {
       &array_.socket,          &converter_.socket,
       &loss_unit_.socket,      &wuu_.socket,
       &noise_.socket,          &hbm_.socket,

@@ -5,13 +5,13 @@
 #include <functional>
 #include <systemc>
 
-#include <tlm_utils/simple_initiator_socket.h>
+#include "modules/unit_protocol.h"
 
 namespace td3sim::testing_support {
 
 class Testbench : public sc_core::sc_module {
  public:
-  using Socket = tlm_utils::simple_initiator_socket<Testbench>;
+  using Socket = modules::UnitInitiatorSocket<Testbench>;  // the units' own protocol
   sc_core::sc_vector<Socket> sockets;
 
   Testbench(sc_core::sc_module_name name, int sockets_wanted)

@@ -1,0 +1,96 @@
+#pragma once
+// td3sim's unit protocol: how the controller talks to its units. It is a protocol of its own
+// (TLM-2.0 LRM §14.2.2: a non-base protocol gets its own protocol-types class, so a socket of
+// another protocol cannot be bound to a unit; the compiler refuses it). Its payload is the generic
+// payload, with these rules:
+//  - An op (a GEMM, fp32 work, random numbers, a replay sample, a format conversion) has command
+//    TLM_IGNORE_COMMAND and no data, and carries an OpExtension, which is mandatory (a unit answers
+//    TLM_COMMAND_ERROR_RESPONSE without one). The unit runs the op's code (td3::Compute: the
+//    agent's own math, so it exists once) and adds the op's cycles to the delay.
+//  - Memory traffic to a BRAM buffer is a read or write of data_length bytes with a null data
+//    pointer: the data stay in the agent's matrices, so the transaction carries timing and
+//    occupancy, not bytes. An OccupancyExtension, optional, says what the access does to the
+//    buffer's occupancy (TLM_IGNORE_COMMAND with zero length: occupancy only).
+//  - A transition written to the HBM replay buffer carries its data (a real pointer), as in the
+//    base protocol; HBM's debug transport reads and writes the raw storage.
+//  - The delay argument is the initiator's local time offset on the way in (loosely timed);
+//    the target adds its own cycles.
+
+#include <tlm_utils/simple_initiator_socket.h>
+#include <tlm_utils/simple_target_socket.h>
+#include <cstdint>
+#include <tlm>
+
+#include "numerics/bfp.h"
+#include "td3/schedule.h"
+
+namespace td3sim::modules {
+
+struct unit_protocol_types {
+  using tlm_payload_type = tlm::tlm_generic_payload;
+  using tlm_phase_type = tlm::tlm_phase;
+};
+template <class Module>
+using UnitTargetSocket = tlm_utils::simple_target_socket<Module, 32, unit_protocol_types>;
+template <class Module>
+using UnitInitiatorSocket = tlm_utils::simple_initiator_socket<Module, 32, unit_protocol_types>;
+using UnitTargetSocketBase = tlm::tlm_target_socket<32, unit_protocol_types>;
+
+// What a memory access does to a buffer's occupancy (the intermediate results that live in it).
+struct OccupancyExtension : tlm::tlm_extension<OccupancyExtension> {
+  int64_t fill = 0;     // bytes that now live in the buffer
+  int64_t release = 0;  // bytes that are dead
+  bool drain = false;   // everything dynamic is dead (the iteration is over)
+
+  tlm::tlm_extension_base* clone() const override { return new OccupancyExtension(*this); }
+  void copy_from(const tlm::tlm_extension_base& other) override {
+    *this = static_cast<const OccupancyExtension&>(other);
+  }
+};
+
+struct OpExtension : tlm::tlm_extension<OpExtension> {
+  enum class Kind { gemm, fp, noise, sample, convert };
+  Kind kind = Kind::gemm;
+  td3::GemmOp gemm;
+  td3::FpOp fp;
+  td3::NoiseOp noise;
+  td3::SampleOp sample;
+  int64_t elements = 0;                   // convert: values to take from fp32 to BFP
+  const td3::Compute* compute = nullptr;  // the op's code; the unit runs it
+  // Explicit BFP operands and result (testbenches, `td3sim gemm`), instead of `compute`.
+  const numerics::BfpMatrix* a = nullptr;
+  const numerics::BfpMatrix* b = nullptr;
+  numerics::Matrix* out = nullptr;
+  uint64_t cycles = 0;  // set by the unit
+
+  tlm::tlm_extension_base* clone() const override { return new OpExtension(*this); }
+  void copy_from(const tlm::tlm_extension_base& other) override {
+    *this = static_cast<const OpExtension&>(other);
+  }
+};
+
+// A reusable payload for one initiator: the extension is owned by the payload.
+class OpPayload {
+ public:
+  OpPayload() : ext_(new OpExtension) {
+    payload_.set_extension(ext_);
+    payload_.set_command(tlm::TLM_IGNORE_COMMAND);
+  }
+  OpPayload(const OpPayload&) = delete;
+  OpPayload& operator=(const OpPayload&) = delete;
+  OpExtension& ext() { return *ext_; }
+  tlm::tlm_generic_payload& payload() {
+    payload_.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+    ext_->cycles = 0;
+    return payload_;
+  }
+
+ private:
+  tlm::tlm_generic_payload payload_;
+  OpExtension* ext_;
+};
+
+// The extension of a payload that must carry one, or an error response when it does not.
+OpExtension* op_of(tlm::tlm_generic_payload& trans);
+
+}  // namespace td3sim::modules
