@@ -56,8 +56,8 @@ void Tracer::replay() {
     while (pending_.empty()) wait(posted_);
     const Change c = pending_.top();
     if (c.at > sc_core::sc_time_stamp()) {
-      wait(c.at - sc_core::sc_time_stamp());
-      continue;  // something earlier may have been posted meanwhile
+      wait(c.at - sc_core::sc_time_stamp(), posted_);  // or until something new is posted
+      continue;                                        // which may be earlier
     }
     pending_.pop();
     const int units = static_cast<int>(busy_.size());
