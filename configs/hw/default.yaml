@@ -64,4 +64,4 @@ resources: {include: costs/resources.yaml}  # resource cost table (docs/costs.md
 energy: {include: costs/energy.yaml}        # energy per action (docs/costs.md)
 device:                       # the FPGA the design must fit
   name: Alveo U50
-  capacity: {ff: 1743360, lut: 871680, bram36: 1344, dsp: 5952}
+  capacity: {ff: 1743360, lut: 871680, bram36: 1344, dsp: 5952, uram: 640}  # URAM288 (docs/costs.md)

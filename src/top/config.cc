@@ -298,6 +298,9 @@ struct OneOfInt {
   std::vector<int> allowed;
 };
 
+// A key that a table (Reader::table) may leave out.
+struct Optional {};
+
 struct NonEmpty {
   std::string allowed;  // what the list may hold, for the message
 };
@@ -367,7 +370,10 @@ class Reader {
   void field(const char* key, T& value, const Checks&... checks) {
     known_.push_back(key);
     const Item* item = section_.find(key);
-    if (item == nullptr) return;
+    if (item == nullptr) {
+      if (required_ && !(std::is_same_v<Checks, Optional> || ...)) missing(key);
+      return;
+    }
     current_ = item;
     range_.clear();
     (note_range(checks), ...);
@@ -386,8 +392,21 @@ class Reader {
       fail(scalar_text(item->value()) + " is not a section", std::string("keys of ") + key);
     }
     Reader sub(*item, join_path(prefix_, key));
+    sub.required_ = required_;
     visit(sub, s, args...);
     sub.finish();
+  }
+
+  // A table (the cost tables, the device): every key must be given; the C++ structs hold no
+  // numbers of their own.
+  template <class S>
+  void table(const char* key, S& s) {
+    const Item* item = section_.find(key);
+    if (item == nullptr || (!item->is_section && item->value().IsNull())) missing(key);
+    const bool was = required_;
+    required_ = true;
+    section(key, s);
+    required_ = was;
   }
 
   // A key the section may hold without a field here.
@@ -420,6 +439,12 @@ class Reader {
     const std::string path = join_path(prefix_, current_->name);
     throw ConfigError(current_->origin.at(node) + ": " + path + ": " + problem +
                       " (allowed: " + allowed + ")");
+  }
+
+  [[noreturn]] void missing(const char* key) const {
+    throw ConfigError(section_.origin.text() + ": " + join_path(prefix_, key) +
+                      ": missing (every cost, energy and capacity comes from its table: "
+                      "configs/hw/costs/*.yaml and hw.device; see docs/costs.md)");
   }
 
   // What a number must be, in messages: its range when the field has one.
@@ -558,6 +583,9 @@ class Reader {
     if (v.empty()) fail("expected a non-empty list", non_empty.allowed);
   }
 
+  template <class T>
+  void check(const T&, const Optional&) const {}
+
   void check(const std::string& v, const FileName&) const {
     if (const std::string problem = path_problem(v); !problem.empty()) {
       throw ConfigError(current_->origin.at(current_->value()) + ": " +
@@ -570,7 +598,8 @@ class Reader {
   std::string prefix_;
   std::vector<std::string> known_;
   const Item* current_ = nullptr;
-  std::string range_;  // " from LO to HI" while reading a field with a Range
+  std::string range_;      // " from LO to HI" while reading a field with a Range
+  bool required_ = false;  // within a table
 };
 
 // ---- the writer: one struct into YAML -------------------------------------------------------
@@ -590,6 +619,10 @@ class Writer {
     out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
     visit(*this, s, args...);
     out_ << YAML::EndMap;
+  }
+  template <class S>
+  void table(const char* key, S& s) {
+    section(key, s);
   }
 
  private:
@@ -716,7 +749,7 @@ void visit(V& v, modules::Resources& c) {
   v.field("lut", c.lut, Range{0, 1e9});
   v.field("bram36", c.bram36, Range{0, 1e9});
   v.field("dsp", c.dsp, Range{0, 1e9});
-  v.field("uram", c.uram, Range{0, 1e9});
+  v.field("uram", c.uram, Range{0, 1e9}, Optional{});  // 0: none
 }
 
 template <class V>
@@ -781,9 +814,9 @@ void visit(V& v, HwConfig& c) {
   v.section("host", c.host);
   v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
   v.field("flow", c.flow);
-  v.section("resources", c.resources);
-  v.section("energy", c.energy);
-  v.section("device", c.device);
+  v.table("resources", c.resources);
+  v.table("energy", c.energy);
+  v.table("device", c.device);
 }
 
 template <class V>

@@ -71,11 +71,11 @@ struct HwConfig {
   modules::BramConfig gradient_buffer{1024, 32, 16, 2};      // weight gradients until the WU
   modules::HbmConfig hbm;                                    // hbm_replay_buffer
   modules::FpUnitConfig loss_unit{1, 1, 1, 1, 12};           // the paper: one multiplier, one adder
-  modules::FpUnitConfig wuu{2, 1, 1, 1, 12};  // the paper: two multipliers, one adder
-  modules::NoiseConfig noise;                 // lfsr_noise
-  env::PcieConfig pcie;                       // pcie_bridge
-  HostConfig host;                            // the host loop
-  int64_t quantum_cycles = 100000;            // the host's TLM quantum, in accelerator cycles
+  modules::FpUnitConfig wuu{2, 1, 1, 1, 12};       // the paper: two multipliers, one adder
+  modules::NoiseConfig noise;                      // lfsr_noise
+  env::PcieConfig pcie;                            // pcie_bridge
+  HostConfig host;                                 // the host loop
+  int64_t quantum_cycles = 100000;                 // the host's TLM quantum, in accelerator cycles
   modules::Flow flow = modules::Flow::sequential;  // controller: the paper's flow, or overlapped
   modules::ResourceCosts resources;  // resource cost table (configs/hw/costs/resources.yaml)
   modules::EnergyCosts energy;       // energy table (configs/hw/costs/energy.yaml)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 
@@ -12,6 +14,10 @@ namespace td3sim {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Appended to a test's own base hardware file: it starts from the shipped one, which names the
+// cost tables (last, so the file's line numbers stay as written).
+#define kShippedHw "include: " TD3SIM_CONFIG_DIR "/hw/default.yaml\n"
 
 class ConfigTest : public testing::Test {
  protected:
@@ -22,7 +28,8 @@ class ConfigTest : public testing::Test {
     fs::create_directories(dir_ / "envs");
     fs::create_directories(dir_ / "hw");
     write("envs/ant.yaml", "name: ant\nmax_episode_steps: 500\n");
-    write("hw/fast.yaml", "clock_mhz: 300\n");
+    // A hardware file starts from the shipped one, which names the cost tables.
+    write("hw/fast.yaml", "include: " TD3SIM_CONFIG_DIR "/hw/default.yaml\nclock_mhz: 300\n");
   }
 
   std::string write(const std::string& name, const std::string& text) {
@@ -143,7 +150,7 @@ TEST_F(ConfigTest, ComposesEnvAndHwFilesRelativeToTheRunConfig) {
 // A hardware file that starts from another changes only its own keys: maps merge key by key,
 // through two levels, and the run config's keys beside `include` win over both.
 TEST_F(ConfigTest, IncludedFilesStartFromOthersAndMergeMaps) {
-  write("hw/base.yaml", "clock_mhz: 200\narray: {rows: 8, cols: 4, count: 3}\n");
+  write("hw/base.yaml", "clock_mhz: 200\narray: {rows: 8, cols: 4, count: 3}\n" kShippedHw);
   write("hw/mid.yaml", "include: base.yaml\narray: {count: 5}\n");
   write("hw/top.yaml", "include: mid.yaml\narray: {cols: 2}\n");
   const Config c = load_config(write("run.yaml", "hw: {include: hw/top.yaml, clock_mhz: 250}\n"));
@@ -261,7 +268,7 @@ TEST_F(ConfigTest, FeedWidthsAtZeroFollowTheWeightBuffersPorts) {
   const std::string run =
       write("run.yaml",
             "hw:\n  weight_buffer: {ports: 96}\n  converter: {elements_per_cycle: "
-            "0}\n  intermediate_buffer: {ports: 0}\n  wuu: {lanes: 0}\n");
+            "0}\n  intermediate_buffer: {ports: 0}\n  wuu: {lanes: 0}\n  " kShippedHw);
   const Config c = load_config(run);
   EXPECT_EQ(c.hw.converter.elements_per_cycle, 96);
   EXPECT_EQ(c.hw.intermediate_buffer.ports, 96);
@@ -353,7 +360,7 @@ TEST_F(ConfigTest, OverlongFileNamesAreRefusedNamingTheKey) {
 // Defect 10: an include inside any section is honoured (relative to the file it is written in),
 // also in a file that starts from another, and one that names no file is refused.
 TEST_F(ConfigTest, IncludesInNestedSectionsAreHonoured) {
-  write("hw/energy.yaml", "static_w: 7\n");
+  write("hw/energy.yaml", "include: " TD3SIM_CONFIG_DIR "/hw/costs/energy.yaml\nstatic_w: 7\n");
   write("hw/rows.yaml", "rows: 3\n");
   write("hw/mine.yaml",
         "include: fast.yaml\nenergy: {include: energy.yaml, lfsr_word_pj: 2}\n"
@@ -385,6 +392,29 @@ TEST_F(ConfigTest, NestedIncludeOfAMissingFileIsRefused) {
             (dir_ / "list.yaml").string() +
                 ":1: hw.array.include: a list is not a file name (allowed: a file, relative to " +
                 (dir_ / "list.yaml").string() + ")");
+}
+
+// costs.h holds no numbers: every cost, energy and capacity comes from its table, and a table
+// with a key left out is refused, naming the key.
+TEST_F(ConfigTest, TheCostTablesAreTheOnlyCostTable) {
+  const Config shipped = load_config(default_config_path());
+  EXPECT_EQ(shipped.hw.resources.fp32_multiplier.dsp, 2.0);  // configs/hw/costs/resources.yaml
+  EXPECT_EQ(shipped.hw.resources.shell.lut, 140680.0);
+  EXPECT_EQ(shipped.hw.energy.static_w, 23.1);  // configs/hw/costs/energy.yaml
+  EXPECT_EQ(shipped.hw.device.capacity.uram, 640.0);
+  EXPECT_TRUE(std::isnan(modules::EnergyCosts{}.static_w));
+  EXPECT_TRUE(std::isnan(modules::ResourceCosts{}.pe_ff_base));
+  EXPECT_EQ(modules::ResourceCosts{}.fp32_adder.lut, 0.0);
+  write("hw/energy.yaml", "static_w: 7\n");  // a table of one key
+  const std::string run =
+      write("run.yaml", "hw:\n  resources: {include: " TD3SIM_CONFIG_DIR
+                        "/hw/costs/resources.yaml}\n  energy: {include: hw/energy.yaml}\n"
+                        "  device: {name: U50, capacity: {ff: 1, lut: 1, bram36: 1, dsp: 1}}\n");
+  const std::string error = error_of(run);
+  EXPECT_NE(error.find("hw.energy.fp32_mac_pj: missing"), std::string::npos) << error;
+  // A hardware section that names no table at all.
+  EXPECT_NE(error_of(write("bare.yaml", "hw: {clock_mhz: 100}\n")).find("hw.resources: missing"),
+            std::string::npos);
 }
 
 TEST_F(ConfigTest, DuplicateKeysAreRefused) {
@@ -422,7 +452,7 @@ TEST_F(ConfigTest, UnknownSectionSetOnTheCommandLineNamesTheOption) {
 // Defect 11: through a chain of includes, each key is blamed on the file and line it is written
 // in, whichever file of the chain that is.
 TEST_F(ConfigTest, KeysDeepInAnIncludeChainNameTheirFileAndLine) {
-  write("hw/base.yaml", "clock_mhz: 100\narray: {rows: 4}\n");
+  write("hw/base.yaml", "clock_mhz: 100\narray: {rows: 4}\n" kShippedHw);
   write("hw/mid.yaml", "# the middle\ninclude: base.yaml\narray:\n  count: 2\n  cuont: 3\n");
   write("hw/top.yaml", "include: mid.yaml\nclock_mhz: 200\n");
   const std::string run = write("run.yaml", "seed: 1\nhw: hw/top.yaml\n");
@@ -435,7 +465,7 @@ TEST_F(ConfigTest, KeysDeepInAnIncludeChainNameTheirFileAndLine) {
   EXPECT_EQ(error_of(run).rfind((dir_ / "hw/top.yaml").string() + ":4: hw.bogus: unknown key", 0),
             0u)
       << error_of(run);
-  write("hw/base.yaml", "clock_mhz: 100\narray:\n  rows: many\n");
+  write("hw/base.yaml", "clock_mhz: 100\narray:\n  rows: many\n" kShippedHw);
   write("hw/top.yaml", "include: mid.yaml\n");
   EXPECT_EQ(error_of(run), (dir_ / "hw/base.yaml").string() +
                                ":3: hw.array.rows: 'many' is not an integer (allowed: an integer "

@@ -146,9 +146,35 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   EXPECT_EQ(d[3], cycles((3 + 256 * 2 + 768 * 12 + 15) / 16));
 }
 
+// A cost table of the test's own (the shipped one is configs/hw/costs/resources.yaml, which the
+// config tests load): the formulas are under test here, not the table's values.
+ResourceCosts test_costs() {
+  ResourceCosts c;
+  c.dsp_a_bits = 27;  // DSP48E2: signed 27 × 18
+  c.dsp_b_bits = 18;
+  c.fp32_multiplier = {200, 100, 0, 3};
+  c.fp32_adder = {350, 250, 0, 2};
+  c.fp32_special = {800, 900, 0, 0};
+  c.pe_ff_per_bit = 3;
+  c.pe_ff_base = 50;
+  c.pe_lut_per_bit = 6;
+  c.pe_lut_base = 30;
+  c.fp32_pe_ff = 96;
+  c.fabric_multiplier_lut_per_bit2 = 1.0;
+  c.fabric_multiplier_ff_per_bit2 = 0.5;
+  c.converter_ff_per_lane = 70;
+  c.converter_lut_per_lane = 120;
+  c.noise_ff_per_word = 20;
+  c.noise_lut_per_word = 10;
+  c.controller_ff = 6000;
+  c.controller_lut = 9000;
+  c.shell = {120000, 90000, 160, 4};
+  return c;
+}
+
 TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
-  const ResourceCosts c;  // the shipped table's defaults
-  ArrayConfig config;     // 16×16
+  const ResourceCosts c = test_costs();
+  ArrayConfig config;  // 16×16
   SystolicArray array("array", config, kClock);
   auto dsp_per_pe = [&](int m) {
     numerics::NumberFormat f;
