@@ -35,8 +35,8 @@ void PcieBridge::cross(size_t bytes, sc_core::sc_time& delay) {
   delay += sc_core::sc_time::from_value(ps);
   link_ps_ += ps;
   stats_.busy(ps);
-  stats_.count("bytes", bytes);
-  stats_.count("transfers", 1);
+  stats_.count(modules::Counter::bytes, bytes);
+  stats_.count(modules::Counter::transfers, 1);
   if (tracer_) {
     tracer_->busy(trace_unit_, start, start + sc_core::sc_time::from_value(ps));
     tracer_->value(trace_bytes_, start, bytes);

@@ -10,22 +10,13 @@
 #include <cstdint>
 #include <systemc>
 
+#include "env_bridge/pcie_config.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
 
 namespace td3sim::env {
 
-struct PcieConfig {
-  int generation = 3;        // 1..5 (the U50: Gen3 ×16)
-  int lanes = 16;            // 1, 2, 4, 8 or 16
-  double efficiency = 0.85;  // payload share of the line rate after TLP/DLLP overheads
-  double latency_ns = 1000;  // L0: per-transfer cost (DMA descriptor, doorbell, completion)
-};
-
-// Payload bytes per second of the link.
-double pcie_bandwidth(const PcieConfig& config);
-
-class PcieBridge : public sc_core::sc_module {
+class PcieBridge : public sc_core::sc_module, public modules::Accounted {
  public:
   tlm_utils::simple_initiator_socket<PcieBridge> socket{"socket"};
 
@@ -40,8 +31,12 @@ class PcieBridge : public sc_core::sc_module {
 
   uint64_t link_ps() const { return link_ps_; }  // total time on the link
   void restore_link_ps(uint64_t ps) { link_ps_ = ps; }
-  modules::UnitStats& stats() { return stats_; }
-  const modules::UnitStats& stats() const { return stats_; }
+  modules::Resources resources(const modules::Costing&) const override { return {}; }  // shell
+  double energy_pj(const modules::Counts& n, const modules::Costing& k) const override {
+    return modules::of(n, modules::Counter::bytes) * k.energy.pcie_pj_per_byte;
+  }
+  modules::UnitStats& stats() override { return stats_; }
+  const modules::UnitStats& stats() const override { return stats_; }
 
  private:
   void cross(size_t bytes, sc_core::sc_time& delay);

@@ -1,6 +1,7 @@
 # The accelerator's modules: a SystemC/TLM-2.0 shell per hardware unit over plain C++.
 add_library(td3sim_modules
   bram_buffer.cc
+  unit.cc
   clock.cc
   controller.cc
   fp_bfp_converter.cc

@@ -63,7 +63,7 @@ int64_t BramBuffer::uram288() const {
   return config_.memory == Memory::uram ? blocks(72, 72 * 4096) : 0;
 }
 
-Resources BramBuffer::resources() const {
+Resources BramBuffer::resources(const Costing&) const {
   return {0, 0, static_cast<double>(bram36()), 0, static_cast<double>(uram288())};
 }
 
@@ -73,9 +73,9 @@ void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& 
   const int64_t bytes = trans.get_data_length();
   const uint64_t c = cycles(bytes);
   if (trans.is_read()) {
-    stats_.count("bytes_read", static_cast<uint64_t>(bytes));
+    stats_.count(Counter::bytes_read, static_cast<uint64_t>(bytes));
   } else if (trans.is_write()) {
-    stats_.count("bytes_written", static_cast<uint64_t>(bytes));
+    stats_.count(Counter::bytes_written, static_cast<uint64_t>(bytes));
   } else if (!occupancy || bytes != 0) {
     trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
     return;

@@ -15,31 +15,14 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/params.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-// How the buffer stores its words: word: one port word per BRAM row (1024 × 36 bits per
-// block); pe_format: the values in the PEs' number format (BFP: m+1 bits each, the shared
-// exponents are negligible), packed densely into the blocks' 36 Kib.
-enum class StoredAs { word, pe_format };
-// What the buffer is built of: BRAM36 (1024 × 36 bits, two ports) or URAM288 (4096 × 72 bits,
-// two ports).
-enum class Memory { bram, uram };
-
-struct BramConfig {
-  int64_t capacity_kib = 2048;  // usable capacity in KiB, of port words (0: sized to the peak)
-  int word_bits = 32;           // width of one port
-  int ports = 16;               // words per cycle over all ports (banks × 2 ports per BRAM36)
-  int latency = 2;              // read latency in cycles
-  StoredAs stored_as = StoredAs::word;
-  Memory memory = Memory::bram;
-  int value_bits = 32;  // pe_format: bits per stored value (set from the PE format)
-};
-
-class BramBuffer : public sc_core::sc_module {
+class BramBuffer : public sc_core::sc_module, public Accounted {
  public:
   UnitTargetSocket<BramBuffer> socket{"socket"};
 
@@ -67,9 +50,13 @@ class BramBuffer : public sc_core::sc_module {
   int64_t bram36() const;
   // The same blocks counted as URAM288 when the buffer is built of UltraRAM.
   int64_t uram288() const;
-  Resources resources() const;
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  Resources resources(const Costing&) const override;  // its blocks, from its parameters
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    return of(n, Counter::bytes_read) * k.energy.bram_read_pj_per_byte +
+           of(n, Counter::bytes_written) * k.energy.bram_write_pj_per_byte;
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
   const BramConfig& config() const { return config_; }
 
  private:

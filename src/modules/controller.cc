@@ -13,8 +13,9 @@ using td3::Stage;
 
 const char* unit_name(Unit u) {
   static const char* const names[kUnitCount] = {
-      "systolic_array", "fp_bfp_converter",    "loss_unit",      "wuu", "lfsr_noise", "hbm",
-      "weight_buffer",  "intermediate_buffer", "gradient_buffer"};
+      "systolic_array", "fp_bfp_converter",  "loss_unit",     "wuu",
+      "lfsr_noise",     "hbm_replay_buffer", "weight_buffer", "intermediate_buffer",
+      "gradient_buffer"};
   return names[static_cast<int>(u)];
 }
 

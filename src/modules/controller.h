@@ -45,6 +45,7 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/params.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
@@ -84,8 +85,6 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
-enum class Flow { sequential, overlapped };
-
 class Controller : public sc_core::sc_module, public td3::Executor {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
@@ -109,8 +108,8 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
   void restore_stage_cycles(const std::array<uint64_t, td3::kStageCount>& c) { stage_cycles_ = c; }
 
-  Resources resources(const ResourceCosts& c) const {
-    return {c.controller_ff, c.controller_lut, 0, 0};
+  Resources resources(const Costing& k) const {
+    return {k.resources.controller_ff, k.resources.controller_lut, 0, 0};
   }
 
   // td3::Executor

@@ -24,7 +24,7 @@ void FpBfpConverter::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_ti
   if (!op) return;
   op->cycles = cycles(op->elements);
   stats_.busy(op->cycles);
-  stats_.count("conversions", static_cast<uint64_t>(op->elements));
+  stats_.count(Counter::conversions, static_cast<uint64_t>(op->elements));
   delay += clock_.time(op->cycles);
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 }

@@ -11,29 +11,30 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/params.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-struct ConverterConfig {
-  int elements_per_cycle = 16;  // values converted per cycle (one array edge's worth)
-  int latency = 4;              // pipeline depth in cycles: max search, shift, round
-};
-
-class FpBfpConverter : public sc_core::sc_module {
+class FpBfpConverter : public sc_core::sc_module, public Accounted {
  public:
   UnitTargetSocket<FpBfpConverter> socket{"socket"};
 
   FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
                  const ClockDomain& clock);
   uint64_t cycles(int64_t elements) const;
-  Resources resources(const ResourceCosts& c) const {  // per lane (element per cycle)
-    return Resources{c.converter_ff_per_lane, c.converter_lut_per_lane, 0, 0} *
+  // Per lane (element per cycle); none when the PEs are fp32 (nothing to convert).
+  Resources resources(const Costing& k) const override {
+    if (k.pe.kind == numerics::Kind::fp32) return {};
+    return Resources{k.resources.converter_ff_per_lane, k.resources.converter_lut_per_lane, 0, 0} *
            config_.elements_per_cycle;
   }
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    return of(n, Counter::conversions) * k.energy.conversion_pj;
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
 
  private:
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);

@@ -33,9 +33,9 @@ void FpUnit::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& dela
   const td3::FpOp& f = op->fp;
   op->cycles = cycles(f);
   stats_.busy(op->cycles);
-  stats_.count("fp32_multiplies", static_cast<uint64_t>(f.elements * f.multiplies));
-  stats_.count("fp32_adds", static_cast<uint64_t>(f.elements * f.adds));
-  stats_.count("fp32_specials", static_cast<uint64_t>(f.elements * f.specials));
+  stats_.count(Counter::fp32_multiplies, static_cast<uint64_t>(f.elements * f.multiplies));
+  stats_.count(Counter::fp32_adds, static_cast<uint64_t>(f.elements * f.adds));
+  stats_.count(Counter::fp32_specials, static_cast<uint64_t>(f.elements * f.specials));
   delay += clock_.time(op->cycles);
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 }

@@ -14,33 +14,32 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/params.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-struct FpUnitConfig {
-  int multipliers = 1;    // fp32 multipliers per lane
-  int adders = 1;         // fp32 adders per lane
-  int special_units = 1;  // fp32 divide/square-root units per lane
-  int lanes = 1;          // copies of the above, each on its own elements
-  int latency = 12;       // pipeline depth in cycles
-};
-
-class FpUnit : public sc_core::sc_module {
+class FpUnit : public sc_core::sc_module, public Accounted {
  public:
   UnitTargetSocket<FpUnit> socket{"socket"};
 
   FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::FpOp& op) const;
-  Resources resources(const ResourceCosts& c) const {  // lanes × its fp32 operators
+  Resources resources(const Costing& k) const override {  // lanes × its fp32 operators
+    const ResourceCosts& c = k.resources;
     Resources lane = c.fp32_multiplier * config_.multipliers;
     lane += c.fp32_adder * config_.adders;
     lane += c.fp32_special * config_.special_units;
     return lane * config_.lanes;
   }
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    return of(n, Counter::fp32_multiplies) * k.energy.fp32_multiply_pj +
+           of(n, Counter::fp32_adds) * k.energy.fp32_add_pj +
+           of(n, Counter::fp32_specials) * k.energy.fp32_special_pj;
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
   const FpUnitConfig& config() const { return config_; }
 
  private:

@@ -51,7 +51,7 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
   if (op && op->kind == OpExtension::Kind::sample) {
     const int64_t bytes = op->sample.transitions * op->sample.bytes_per_transition;
     cycles = sample_cycles(op->sample.transitions, op->sample.bytes_per_transition);
-    stats_.count("bytes_read", static_cast<uint64_t>(bytes));
+    stats_.count(Counter::bytes_read, static_cast<uint64_t>(bytes));
     op->cycles = cycles;
   } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
              trans.get_data_length() == transition_bytes()) {
@@ -60,7 +60,7 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
     std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
     replay_.add_packed(t.data());
     cycles = write_cycles(trans.get_data_length());
-    stats_.count("bytes_written", trans.get_data_length());
+    stats_.count(Counter::bytes_written, trans.get_data_length());
   } else {
     trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
     return;

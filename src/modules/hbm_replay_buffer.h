@@ -17,20 +17,14 @@
 #include <vector>
 
 #include "modules/clock.h"
+#include "modules/params.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
 #include "td3/replay_buffer.h"
 
 namespace td3sim::modules {
 
-struct HbmConfig {
-  int channels = 32;         // pseudo-channels used (the U50's HBM2 has 32)
-  int bytes_per_cycle = 32;  // per channel at the accelerator clock (a 256-bit AXI port)
-  int latency = 64;          // cycles from request to first data
-  double capacity_gib = 8;   // the U50's 8 GiB
-};
-
-class HbmReplayBuffer : public sc_core::sc_module {
+class HbmReplayBuffer : public sc_core::sc_module, public Accounted {
  public:
   static constexpr uint64_t kTransitionAddress = 0;
 
@@ -45,8 +39,12 @@ class HbmReplayBuffer : public sc_core::sc_module {
   int64_t transition_bytes() const;
   int64_t storage_bytes() const;  // the whole ring
   int64_t occupancy_bytes() const { return replay_.size() * transition_bytes(); }
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  Resources resources(const Costing&) const override { return {}; }  // in the shell
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    return (of(n, Counter::bytes_read) + of(n, Counter::bytes_written)) * k.energy.hbm_pj_per_byte;
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
 
  private:
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);

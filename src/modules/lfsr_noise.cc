@@ -24,9 +24,9 @@ void LfsrNoise::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& d
   if (!op) return;
   op->cycles = cycles(op->noise);
   stats_.busy(op->cycles);
-  stats_.count("uniforms", static_cast<uint64_t>(op->noise.uniforms));
-  stats_.count("indices", static_cast<uint64_t>(op->noise.indices));
-  stats_.count("normals", static_cast<uint64_t>(op->noise.normals));
+  stats_.count(Counter::uniforms, static_cast<uint64_t>(op->noise.uniforms));
+  stats_.count(Counter::indices, static_cast<uint64_t>(op->noise.indices));
+  stats_.count(Counter::normals, static_cast<uint64_t>(op->noise.normals));
   delay += clock_.time(op->cycles);
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 }

@@ -11,18 +11,13 @@
 
 #include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/params.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-struct NoiseConfig {
-  int words_per_cycle = 16;   // parallel LFSR words per cycle
-  int words_per_index = 2;    // below(n) takes two 16-bit words
-  int words_per_normal = 12;  // the Irwin-Hall Gaussian sums 12 words
-};
-
-class LfsrNoise : public sc_core::sc_module {
+class LfsrNoise : public sc_core::sc_module, public Accounted {
  public:
   UnitTargetSocket<LfsrNoise> socket{"socket"};
 
@@ -32,11 +27,16 @@ class LfsrNoise : public sc_core::sc_module {
   uint64_t words(uint64_t uniforms, uint64_t indices, uint64_t normals) const {
     return uniforms + indices * config_.words_per_index + normals * config_.words_per_normal;
   }
-  Resources resources(const ResourceCosts& c) const {
-    return Resources{c.noise_ff_per_word, c.noise_lut_per_word, 0, 0} * config_.words_per_cycle;
+  Resources resources(const Costing& k) const override {
+    return Resources{k.resources.noise_ff_per_word, k.resources.noise_lut_per_word, 0, 0} *
+           config_.words_per_cycle;
   }
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    return words(of(n, Counter::uniforms), of(n, Counter::indices), of(n, Counter::normals)) *
+           k.energy.lfsr_word_pj;
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
 
  private:
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);

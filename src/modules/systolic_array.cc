@@ -26,7 +26,9 @@ int64_t SystolicArray::pe_count() const {
   return int64_t{config_.count} * config_.shape.rows * config_.shape.cols;
 }
 
-Resources SystolicArray::resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const {
+Resources SystolicArray::resources(const Costing& k) const {
+  const ResourceCosts& c = k.resources;
+  const numerics::NumberFormat& pe = k.pe;
   Resources one;  // a PE whose multiplier is on DSP48E2s
   int weight_bits = 32;
   double multiplier_dsp = 0;
@@ -36,7 +38,7 @@ Resources SystolicArray::resources(const ResourceCosts& c, const numerics::Numbe
     one.ff += c.fp32_pe_ff;
     multiplier_dsp = c.fp32_multiplier.dsp;
   } else {
-    const int bits = pe.mantissa_bits + 1;  // sign and magnitude
+    const int bits = numerics::operand_bits(pe);
     const int wide = std::max(c.dsp_a_bits, c.dsp_b_bits),
               narrow = std::min(c.dsp_a_bits, c.dsp_b_bits);
     one.dsp = multiplier_dsp = std::ceil(double(bits) / wide) * std::ceil(double(bits) / narrow);
@@ -71,8 +73,9 @@ void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& de
   }
   const bool fp32 = !g.format || g.format->left.kind == numerics::Kind::fp32;
   stats_.busy(cycles);
-  stats_.count(fp32 ? "macs_fp32" : "macs_bfp", static_cast<uint64_t>(g.m * g.k * g.n));
-  stats_.count("gemms", 1);
+  stats_.count(fp32 ? Counter::macs_fp32 : Counter::macs_bfp,
+               static_cast<uint64_t>(g.m * g.k * g.n));
+  stats_.count(Counter::gemms, 1);
   op->cycles = cycles;
   delay += clock_.time(cycles);
   trans.set_response_status(tlm::TLM_OK_RESPONSE);

@@ -19,7 +19,7 @@
 
 namespace td3sim::modules {
 
-class SystolicArray : public sc_core::sc_module {
+class SystolicArray : public sc_core::sc_module, public Accounted {
  public:
   UnitTargetSocket<SystolicArray> socket{"socket"};
 
@@ -32,9 +32,16 @@ class SystolicArray : public sc_core::sc_module {
   // an fp32 PE is an fp32 multiplier and adder. Double buffering adds a shadow weight register.
   // A share 1 − dsp_share of the PEs builds its multiplier in fabric instead: no DSPs, and
   // LUTs and FFs per bit-product of the multiplier (pe_area without the fp32 adder).
-  Resources resources(const ResourceCosts& c, const numerics::NumberFormat& pe) const;
-  UnitStats& stats() { return stats_; }
-  const UnitStats& stats() const { return stats_; }
+  Resources resources(const Costing& k) const override;
+  // fp32 MACs, and BFP MACs per (operand bits)² of their multiplier.
+  double energy_pj(const Counts& n, const Costing& k) const override {
+    const double bits = numerics::operand_bits(k.pe);
+    return of(n, Counter::macs_fp32) * k.energy.fp32_mac_pj +
+           of(n, Counter::macs_bfp) *
+               (k.energy.bfp_mac_pj_base + k.energy.bfp_mac_pj_per_bit2 * bits * bits);
+  }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
 
  private:
   void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);

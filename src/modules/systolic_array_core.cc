@@ -69,7 +69,7 @@ uint64_t gemm_cycles(const ArrayConfig& config, int64_t m, int64_t k, int64_t n,
 
 double pe_area(const numerics::NumberFormat& pe, double fp32_adder_area) {
   if (pe.kind == numerics::Kind::fp32) return 24.0 * 24.0 + fp32_adder_area;
-  const double bits = pe.mantissa_bits + 1;
+  const double bits = numerics::operand_bits(pe);
   return bits * bits;
 }
 

@@ -14,14 +14,9 @@
 #include <systemc>
 #include <vector>
 
-namespace td3sim::modules {
+#include "modules/params.h"
 
-struct TraceConfig {
-  bool enabled = false;         // write a VCD trace
-  int64_t first_iteration = 0;  // the first full iteration (environment step) in the window
-  int64_t iterations = 10;      // how many iterations the window holds
-  std::string path;             // VCD file; empty: <run directory>/trace.vcd
-};
+namespace td3sim::modules {
 
 class Tracer : public sc_core::sc_module {
  public:

@@ -50,6 +50,12 @@ struct NumberFormat {
   int tile = 16;                               // block length for BlockShape::tile, >= 1
 };
 
+// The width of one value as a multiplier takes it: 32 for fp32, sign and magnitude (m + 1) for
+// BFP. Resources, buffer packing and MAC energy all read it here.
+inline int operand_bits(const NumberFormat& f) {
+  return f.kind == Kind::fp32 ? 32 : f.mantissa_bits + 1;
+}
+
 // The format of one GEMM C = A·B. Both operands must be of the same kind.
 struct GemmFormat {
   NumberFormat left;   // A, M×K

@@ -1173,7 +1173,7 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
   if (hw.wuu.lanes == 0) hw.wuu.lanes = feed / 2;
   for (modules::BramConfig* b :
        {&config.hw.weight_buffer, &config.hw.intermediate_buffer, &config.hw.gradient_buffer}) {
-    b->value_bits = pe.kind == numerics::Kind::fp32 ? 32 : pe.mantissa_bits + 1;
+    b->value_bits = numerics::operand_bits(pe);
   }
   check_relations(config, root);
 

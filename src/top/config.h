@@ -18,17 +18,12 @@
 #include <string>
 #include <vector>
 
+// Plain C++ only: the modules' parameter structs, not the modules (no SystemC here).
 #include "env_bridge/environment.h"
-#include "env_bridge/pcie_bridge.h"
-#include "modules/bram_buffer.h"
-#include "modules/controller.h"
+#include "env_bridge/pcie_config.h"
 #include "modules/costs.h"
-#include "modules/fp_bfp_converter.h"
-#include "modules/fp_unit.h"
-#include "modules/hbm_replay_buffer.h"
-#include "modules/lfsr_noise.h"
+#include "modules/params.h"
 #include "modules/systolic_array_core.h"
-#include "modules/tracer.h"
 #include "td3/agent.h"
 
 namespace td3sim {

@@ -102,6 +102,18 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
   for (int u = 0; u < modules::kUnitCount; ++u) controller_.units[u].bind(*targets[u]);
   pcie_.socket.bind(controller_.host);
 
+  // Every unit that counts, by name, in the order of modules::Unit, then the bridge: what the
+  // report, the resources and the power are built from.
+  modules::Accounted* const accounted[modules::kUnitCount] = {
+      &array_,         &converter_,           &loss_unit_,      &wuu_, &noise_, &hbm_,
+      &weight_buffer_, &intermediate_buffer_, &gradient_buffer_};
+  for (int u = 0; u < modules::kUnitCount; ++u) {
+    units_.push_back({modules::unit_name(static_cast<Unit>(u)), accounted[u]});
+  }
+  units_.push_back({pcie_.basename(), &pcie_});
+  counts_at_mark_.resize(units_.size());
+  training_counts_.resize(units_.size());
+
   // The weight buffer holds every network and the optimizer's state of the trained ones.
   const int states = config.td3.optimizer.kind == td3::OptimizerKind::adam ? 2 : 1;
   const int64_t word = sizeof(float);
@@ -136,22 +148,6 @@ void Td3liteTop::host_thread() {
 
 void Td3liteTop::sync() {
   if (qk_.need_sync()) qk_.sync();
-}
-
-template <class Top>
-auto Td3liteTop::units_of(Top& top) {
-  using Stats = decltype(&top.array_.stats());
-  return std::vector<std::pair<std::string, Stats>>{
-      {"systolic_array", &top.array_.stats()},
-      {"fp_bfp_converter", &top.converter_.stats()},
-      {"loss_unit", &top.loss_unit_.stats()},
-      {"wuu", &top.wuu_.stats()},
-      {"lfsr_noise", &top.noise_.stats()},
-      {"hbm_replay_buffer", &top.hbm_.stats()},
-      {"weight_buffer", &top.weight_buffer_.stats()},
-      {"intermediate_buffer", &top.intermediate_buffer_.stats()},
-      {"gradient_buffer", &top.gradient_buffer_.stats()},
-      {"pcie_bridge", &top.pcie_.stats()}};
 }
 
 sc_time Td3liteTop::host_now() const {
@@ -226,12 +222,14 @@ IterationTime Td3liteTop::since_mark() {
 }
 
 void Td3liteTop::add_actions_since_mark(bool training) {
-  for (const auto& [name, stats] : units_of(*this)) {
-    std::map<std::string, uint64_t>& before = actions_at_mark_[name];
-    for (const auto& [action, count] : stats->actions()) {
-      if (training) training_actions_[name][action] += count - before[action];
-      before[action] = count;
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const modules::Counts& now = units_[u].unit->stats().counts();
+    if (training) {
+      for (int c = 0; c < modules::kCounterCount; ++c) {
+        training_counts_[u][c] += now[c] - counts_at_mark_[u][c];
+      }
     }
+    counts_at_mark_[u] = now;
   }
 }
 
@@ -308,22 +306,23 @@ json Td3liteTop::report() const {
   // Units: cumulative over the whole run (random start steps included); busy cycles of the
   // PCIe bridge are picoseconds.
   json units;
-  for (const auto& [name, stats] : units_of(*this)) {
+  for (const Entry& e : units_) {
     json u;
-    u["busy"] = stats->busy_cycles();
-    u["busy_unit"] = name == "pcie_bridge" ? "ps" : "cycles";
-    for (const auto& [action, count] : stats->actions()) u["actions"][action] = count;
-    units[name] = u;
+    u["busy"] = e.unit->stats().busy_cycles();
+    u["busy_unit"] = e.unit == &pcie_ ? "ps" : "cycles";
+    for (const auto& [action, count] : e.unit->stats().actions()) u["actions"][action] = count;
+    units[e.name] = u;
   }
   r["units"] = units;
-  const uint64_t macs = array_.stats().action("macs_fp32") + array_.stats().action("macs_bfp");
+  const uint64_t macs = array_.stats().action(modules::Counter::macs_fp32) +
+                        array_.stats().action(modules::Counter::macs_bfp);
   const double pe = static_cast<double>(array_.pe_count());
   const uint64_t array_busy = array_.stats().busy_cycles();
   // The training iterations' MACs, and the FIPS these PEs would reach if every one of them did a
   // useful MAC on every cycle and nothing else took time: the ceiling of any schedule.
   const double macs_per_iteration =
-      static_cast<double>(training_count("systolic_array", "macs_fp32") +
-                          training_count("systolic_array", "macs_bfp")) /
+      static_cast<double>(of(training_counts_[0], modules::Counter::macs_fp32) +
+                          of(training_counts_[0], modules::Counter::macs_bfp)) /
       n;
   const double peak_fips = macs_per_iteration > 0 ? pe * mhz * 1e6 / macs_per_iteration : 0.0;
   r["array"] = {
@@ -353,21 +352,16 @@ numerics::NumberFormat Td3liteTop::pe_format() const {
   return config_.td3.numerics.widest();
 }
 
+modules::Costing Td3liteTop::costing() const {
+  return {config_.hw.resources, config_.hw.energy, pe_format()};
+}
+
 json Td3liteTop::resources() const {
-  const modules::ResourceCosts& c = config_.hw.resources;
-  const std::pair<const char*, modules::Resources> parts[] = {
-      {"systolic_array", array_.resources(c, pe_format())},
-      {"fp_bfp_converter",
-       pe_format().kind == numerics::Kind::fp32 ? modules::Resources{} : converter_.resources(c)},
-      {"loss_unit", loss_unit_.resources(c)},
-      {"wuu", wuu_.resources(c)},
-      {"lfsr_noise", noise_.resources(c)},
-      {"weight_buffer", weight_buffer_.resources()},
-      {"intermediate_buffer", intermediate_buffer_.resources()},
-      {"gradient_buffer", gradient_buffer_.resources()},
-      {"controller", controller_.resources(c)},
-      {"shell", c.shell},
-  };
+  const modules::Costing k = costing();
+  std::vector<std::pair<std::string, modules::Resources>> parts;
+  for (const Entry& e : units_) parts.emplace_back(e.name, e.unit->resources(k));
+  parts.emplace_back("controller", controller_.resources(k));
+  parts.emplace_back("shell", config_.hw.resources.shell);
   auto as_json = [](const modules::Resources& r) {
     return json{
         {"ff", r.ff}, {"lut", r.lut}, {"bram36", r.bram36}, {"dsp", r.dsp}, {"uram", r.uram}};
@@ -396,48 +390,16 @@ json Td3liteTop::resources() const {
       {"over_capacity", over}};
 }
 
-uint64_t Td3liteTop::training_count(const std::string& unit, const std::string& action) const {
-  const auto u = training_actions_.find(unit);
-  if (u == training_actions_.end()) return 0;
-  const auto a = u->second.find(action);
-  return a == u->second.end() ? 0 : a->second;
-}
-
 json Td3liteTop::power() const {
+  const modules::Costing k = costing();
   const modules::EnergyCosts& e = config_.hw.energy;
-  const int bits = pe_format().mantissa_bits + 1;
-  const double bfp_mac = e.bfp_mac_pj_base + e.bfp_mac_pj_per_bit2 * bits * bits;
-  const auto n = [this](const std::string& unit, const std::string& action) {
-    return training_count(unit, action);
-  };
-  const auto fp_unit = [&](const std::string& u) {
-    return n(u, "fp32_multiplies") * e.fp32_multiply_pj + n(u, "fp32_adds") * e.fp32_add_pj +
-           n(u, "fp32_specials") * e.fp32_special_pj;
-  };
-  const auto bram = [&](const std::string& u) {
-    return n(u, "bytes_read") * e.bram_read_pj_per_byte +
-           n(u, "bytes_written") * e.bram_write_pj_per_byte;
-  };
-  const std::string array = "systolic_array", hbm = "hbm_replay_buffer", noise = "lfsr_noise";
-  const std::pair<const char*, double> picojoules[] = {
-      {"systolic_array", n(array, "macs_fp32") * e.fp32_mac_pj + n(array, "macs_bfp") * bfp_mac},
-      {"fp_bfp_converter", n("fp_bfp_converter", "conversions") * e.conversion_pj},
-      {"loss_unit", fp_unit("loss_unit")},
-      {"wuu", fp_unit("wuu")},
-      {"lfsr_noise", noise_.words(n(noise, "uniforms"), n(noise, "indices"), n(noise, "normals")) *
-                         e.lfsr_word_pj},
-      {"hbm_replay_buffer", (n(hbm, "bytes_read") + n(hbm, "bytes_written")) * e.hbm_pj_per_byte},
-      {"weight_buffer", bram("weight_buffer")},
-      {"intermediate_buffer", bram("intermediate_buffer")},
-      {"gradient_buffer", bram("gradient_buffer")},
-      {"pcie_bridge", n("pcie_bridge", "bytes") * e.pcie_pj_per_byte},
-  };
   const double seconds = this->seconds(training_total_);
   json units;
   double dynamic = 0;
-  for (const auto& [name, pj] : picojoules) {
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const double pj = units_[u].unit->energy_pj(training_counts_[u], k);
     const double w = seconds > 0 ? pj * 1e-12 / seconds : 0.0;
-    units[name] = w;
+    units[units_[u].name] = w;
     dynamic += w;
   }
   const double total = e.static_w + dynamic;
@@ -463,10 +425,15 @@ json Td3liteTop::save() const {
   j["all_iterations"] = all_iterations_;
   j["host_ps"] = host_ps_;
   j["pcie_ps"] = pcie_.link_ps();
-  for (const auto& [name, stats] : units_of(*this)) {
-    j["units"][name] = {{"busy", stats->busy_cycles()}, {"actions", stats->actions()}};
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const modules::UnitStats& stats = units_[u].unit->stats();
+    std::map<std::string, uint64_t> actions = stats.actions(), training;
+    for (const auto& [name, count] : actions) {
+      training[name] = training_counts_[u][static_cast<size_t>(modules::counter_named(name))];
+    }
+    j["units"][units_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", actions}};
+    j["training_actions"][units_[u].name] = training;
   }
-  j["training_actions"] = training_actions_;
   return j;
 }
 
@@ -488,13 +455,17 @@ void Td3liteTop::restore(const json& j) {
   all_iterations_ = j["all_iterations"];
   host_ps_ = j["host_ps"];
   pcie_.restore_link_ps(j["pcie_ps"]);
-  for (const auto& [name, stats] : units_of(*this)) {
-    const json& u = j["units"][name];
-    stats->restore(u["busy"], u["actions"].get<std::map<std::string, uint64_t>>());
+  using Named = std::map<std::string, uint64_t>;
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const json& saved = j["units"][units_[u].name];
+    units_[u].unit->stats().restore(saved["busy"], saved["actions"].get<Named>());
+    // Checkpoints from before power was windowed have no training counts: they start from zero.
+    const json& training = j.value("training_actions", json::object());
+    modules::UnitStats counted;
+    counted.restore(
+        0, training.contains(units_[u].name) ? training[units_[u].name].get<Named>() : Named{});
+    training_counts_[u] = counted.counts();
   }
-  // Checkpoints from before power was windowed have no training counts: they start from zero.
-  training_actions_ =
-      j.contains("training_actions") ? j["training_actions"].get<Actions>() : Actions{};
   since_mark();  // the next iteration counts from the restored counters
   add_actions_since_mark(false);
 }

@@ -111,12 +111,8 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   numerics::NumberFormat pe_format() const;
 
  private:
-  // A unit's count of an action over the training iterations (0 if it never counted it).
-  uint64_t training_count(const std::string& unit, const std::string& action) const;
   void sync();
-  // Every unit's counters, by name: const for reports, mutable for restore().
-  template <class Top>
-  static auto units_of(Top& top);
+  modules::Costing costing() const;
 
   Config config_;
   td3::Agent& agent_;
@@ -146,10 +142,16 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   uint64_t pcie_at_mark_ = 0, host_ps_ = 0, host_at_mark_ = 0;
   sc_core::sc_time time_at_mark_;
   bool trained_ = false, last_trained_ = false;
-  // Each unit's action counts at the mark, and summed over the training iterations (the window
-  // of FIPS and power; the random start steps are not in it).
-  using Actions = std::map<std::string, std::map<std::string, uint64_t>>;
-  Actions actions_at_mark_, training_actions_;
+  // Every unit that counts (modules::Unit's order, then the PCIe bridge): the one list that the
+  // report, the resources, the power and checkpoints are built from.
+  struct Entry {
+    std::string name;
+    modules::Accounted* unit;
+  };
+  std::vector<Entry> units_;
+  // Each unit's counts at the mark, and summed over the training iterations (the window of FIPS
+  // and power; the random start steps are not in it).
+  std::vector<modules::Counts> counts_at_mark_, training_counts_;
   IterationTime last_, training_total_, all_total_;
   int64_t training_iterations_ = 0, all_iterations_ = 0;
 };

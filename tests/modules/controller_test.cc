@@ -177,8 +177,8 @@ TEST(ControllerTestbench, SequentialRequestsBlockAndEveryOpReachesItsUnit) {
   EXPECT_EQ(count(Unit::loss_unit, OpExtension::Kind::fp), 1);
   EXPECT_EQ(count(Unit::wuu, OpExtension::Kind::fp), 1);
   EXPECT_EQ(count(Unit::lfsr_noise, OpExtension::Kind::noise), 1);
-  EXPECT_EQ(b.hbm.stats().action("bytes_written"), 5u * 40);
-  EXPECT_EQ(b.hbm.stats().action("bytes_read"), 4u * 40);
+  EXPECT_EQ(b.hbm.stats().action(Counter::bytes_written), 5u * 40);
+  EXPECT_EQ(b.hbm.stats().action(Counter::bytes_read), 4u * 40);
   EXPECT_FALSE(b.unit(Unit::intermediate_buffer).seen.empty());
 }
 

@@ -106,7 +106,7 @@ TEST(ArrayModuleTiming, PapersGemmRunsTheOpsCodeAndTakes77312Cycles) {
   EXPECT_EQ(runs, 1);
   EXPECT_EQ(delay, sc_core::sc_time(483.2, sc_core::SC_US));
   EXPECT_EQ(array.stats().busy_cycles(), 77312u);
-  EXPECT_EQ(array.stats().action("macs_fp32"), 256u * 256u * 256u);
+  EXPECT_EQ(array.stats().action(Counter::macs_fp32), 256u * 256u * 256u);
 }
 
 TEST(ArrayModuleTiming, SeveralArraysSplitTheBatchOrTheOutputColumns) {

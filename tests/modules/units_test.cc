@@ -51,8 +51,8 @@ TEST(BramBuffer, MovesWordsThroughItsPortsAndRefusesWhatDoesNotFit) {
   });
   EXPECT_EQ(read, cycles(2 + 63));
   EXPECT_EQ(write, cycles(2 + 1));
-  EXPECT_EQ(bram.stats().action("bytes_read"), 1000u);
-  EXPECT_EQ(bram.stats().action("bytes_written"), 16u);
+  EXPECT_EQ(bram.stats().action(Counter::bytes_read), 1000u);
+  EXPECT_EQ(bram.stats().action(Counter::bytes_written), 16u);
   EXPECT_EQ(bram.stats().busy_cycles(), 65u + 3u);
   // 64 KiB of 32-bit words in 2 banks of 8192 words: 2 · 1 · 8 BRAM36.
   EXPECT_EQ(bram.bram36(), 16);
@@ -105,7 +105,7 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
   EXPECT_EQ(s2_back, (std::vector<float>{7, 8, 9}));
   EXPECT_EQ(write, cycles(64 + 2));                // 40 bytes on one channel
   EXPECT_EQ(sample, cycles(64 + (256 / 32) * 2));  // 8 transitions per channel, 2 beats each
-  EXPECT_EQ(hbm.stats().action("bytes_read"), 256u * 40u);
+  EXPECT_EQ(hbm.stats().action(Counter::bytes_read), 256u * 40u);
 }
 
 TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
@@ -142,7 +142,7 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   EXPECT_EQ(d[1], cycles(12 + 1000 * 3));
   EXPECT_EQ(d[2], cycles(12 + 125 * 3));  // 8 lanes
   EXPECT_EQ(updates, 2);
-  EXPECT_EQ(wuu.stats().action("fp32_multiplies"), 4000u);
+  EXPECT_EQ(wuu.stats().action(Counter::fp32_multiplies), 4000u);
   EXPECT_EQ(d[3], cycles((3 + 256 * 2 + 768 * 12 + 15) / 16));
 }
 
@@ -174,33 +174,35 @@ ResourceCosts test_costs() {
 
 TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
   const ResourceCosts c = test_costs();
+  const EnergyCosts no_energy;  // resources only
+  auto with = [&](const numerics::NumberFormat& pe) { return Costing{c, no_energy, pe}; };
   ArrayConfig config;  // 16×16
   SystolicArray array("array", config, kClock);
   auto dsp_per_pe = [&](int m) {
     numerics::NumberFormat f;
     f.kind = numerics::Kind::bfp;
     f.mantissa_bits = m;
-    return array.resources(c, f).dsp / 256;
+    return array.resources(with(f)).dsp / 256;
   };
   // Signed (m+1)-bit operands on the 27×18 multiplier.
   EXPECT_EQ(dsp_per_pe(12), 1);
   EXPECT_EQ(dsp_per_pe(17), 1);
   EXPECT_EQ(dsp_per_pe(18), 2);
   EXPECT_EQ(dsp_per_pe(24), 2);
-  EXPECT_EQ(array.resources(c, numerics::NumberFormat{}).dsp, 256 * (3 + 2));  // fp32 PEs
+  EXPECT_EQ(array.resources(with(numerics::NumberFormat{})).dsp, 256 * (3 + 2));  // fp32 PEs
   numerics::NumberFormat bfp12;
   bfp12.kind = numerics::Kind::bfp;
   bfp12.mantissa_bits = 12;
-  EXPECT_EQ(array.resources(c, bfp12).ff, 256 * (3 * 12 + 50));
+  EXPECT_EQ(array.resources(with(bfp12)).ff, 256 * (3 * 12 + 50));
   ArrayConfig doubled = config;
   doubled.shape.double_buffer = true;
   doubled.count = 2;
   SystolicArray two("two", doubled, kClock);
-  EXPECT_EQ(two.resources(c, bfp12).ff, 512 * (3 * 12 + 50 + 13)) << "a shadow weight register";
+  EXPECT_EQ(two.resources(with(bfp12)).ff, 512 * (3 * 12 + 50 + 13)) << "a shadow weight register";
   FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 4, 12}, kClock);
-  EXPECT_EQ(wuu.resources(c).dsp, 4 * (2 * 3 + 2));
+  EXPECT_EQ(wuu.resources(with({})).dsp, 4 * (2 * 3 + 2));
   BramBuffer bram("bram", BramConfig{64, 32, 4, 2}, kClock);
-  EXPECT_EQ(bram.resources().bram36, 16);
+  EXPECT_EQ(bram.resources(with({})).bram36, 16);
 }
 
 TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
@@ -244,7 +246,7 @@ TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
   EXPECT_EQ(target.seen.size(), 16u);
   EXPECT_EQ(host.delay, sc_time::from_value(bridge.transfer_ps(16)) + cycles(10));
   EXPECT_EQ(bridge.link_ps(), bridge.transfer_ps(16));
-  EXPECT_EQ(bridge.stats().action("transfers"), 1u);
+  EXPECT_EQ(bridge.stats().action(modules::Counter::transfers), 1u);
 }
 
 }  // namespace
