@@ -15,6 +15,7 @@ add_library(td3sim_top
   sweep.cc
   td3lite_top.cc
   train.cc
+  trainer_checkpoint.cc
 )
 target_include_directories(td3sim_top PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(td3sim_top PRIVATE TD3SIM_CONFIG_DIR="${TD3SIM_CONFIG_DIR}")

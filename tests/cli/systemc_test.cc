@@ -532,9 +532,9 @@ TEST(SystemC, WritesAVcdOfTheChosenWindow) {
   EXPECT_NE(timescale.find("1 ps"), std::string::npos) << timescale;
   for (const char* s :
        {"systolic_array_busy", "fp_bfp_converter_busy", "loss_unit_busy", "wuu_busy",
-        "lfsr_noise_busy", "hbm_replay_buffer_busy", "weight_buffer_busy", "intermediate_buffer_busy",
-        "gradient_buffer_busy", "pcie_busy", "host_busy", "phase", "stage", "op",
-        "hbm_bytes_in_flight", "pcie_bytes_in_flight", "weight_buffer_bytes",
+        "lfsr_noise_busy", "hbm_replay_buffer_busy", "weight_buffer_busy",
+        "intermediate_buffer_busy", "gradient_buffer_busy", "pcie_busy", "host_busy", "phase",
+        "stage", "op", "hbm_bytes_in_flight", "pcie_bytes_in_flight", "weight_buffer_bytes",
         "intermediate_buffer_bytes", "gradient_buffer_bytes"}) {
     EXPECT_TRUE(ids.count(s)) << s;
   }
