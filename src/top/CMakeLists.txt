@@ -13,6 +13,7 @@ add_library(td3sim_top
   report.cc
   run_dir.cc
   sweep.cc
+  td3lite_report.cc
   td3lite_top.cc
   train.cc
   trainer_checkpoint.cc

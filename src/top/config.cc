@@ -13,6 +13,8 @@
 #include <set>
 #include <sstream>
 
+#include "modules/sizing.h"
+
 namespace td3sim {
 
 namespace fs = std::filesystem;
@@ -1155,26 +1157,12 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
   Reader reader(root, "");
   visit(reader, config);
   reader.finish();
-  // The array count a multiplier budget buys, and the stored value width, follow the numerics.
+  // Parameters left at 0 that follow others (modules/sizing.h).
   const numerics::NumberFormat pe = config.td3.numerics.widest();
-  modules::ArrayConfig& array = config.hw.array;
-  if (array.count == 0 && array.multiplier_budget > 0) {
-    array.count = modules::arrays_for_budget(array, pe);
-  }
-  // Feed widths left at 0 follow the weight buffer's ports (docs/calibration.md): the converter
-  // takes what the weight buffer delivers per cycle, the intermediate buffer matches it for the
-  // other operand, and the WUU gets one lane per two ports, as each element moves two
-  // weight-buffer words (θ and its RMSprop mean square). A sizing rule: the lanes' own cycles per
-  // element, not the ports, set the weight update's time.
   HwConfig& hw = config.hw;
-  const int feed = hw.weight_buffer.ports;
-  if (hw.converter.elements_per_cycle == 0) hw.converter.elements_per_cycle = feed;
-  if (hw.intermediate_buffer.ports == 0) hw.intermediate_buffer.ports = feed;
-  if (hw.wuu.lanes == 0) hw.wuu.lanes = feed / 2;
-  for (modules::BramConfig* b :
-       {&config.hw.weight_buffer, &config.hw.intermediate_buffer, &config.hw.gradient_buffer}) {
-    b->value_bits = numerics::operand_bits(pe);
-  }
+  modules::size_arrays(pe, hw.array);
+  modules::size_feeds(hw.weight_buffer, hw.converter, hw.intermediate_buffer, hw.wuu);
+  modules::size_storage(pe, {&hw.weight_buffer, &hw.intermediate_buffer, &hw.gradient_buffer});
   check_relations(config, root);
 
   // Fill the defaults that depend on other keys, so the written config is fully resolved.

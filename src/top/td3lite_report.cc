@@ -1,0 +1,154 @@
+// The accelerator's side of summary.json: FIPS, time by phase and by unit, utilisation, buffers,
+// resources and power, all built from the top's one list of units (Td3liteTop::units_).
+#include "top/td3lite_top.h"
+
+namespace td3sim {
+
+using json = nlohmann::json;
+
+double Td3liteTop::fips() const {
+  const double s = seconds(training_total_);
+  return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
+}
+
+json Td3liteTop::report() const {
+  const double mhz = config_.hw.clock_mhz;
+  const double n = static_cast<double>(std::max<int64_t>(training_iterations_, 1));
+  json r;
+  r["clock_mhz"] = mhz;
+  r["training_iterations"] = training_iterations_;
+  r["fips"] = fips();
+  r["flow"] = controller_.flow() == modules::Flow::overlapped ? "overlapped" : "sequential";
+  r["seconds_per_iteration"] = seconds(training_total_) / n;
+  // The busy time of all phases, summed: the elapsed time in the sequential flow, more than it in
+  // the overlapped one (the difference is the overlap).
+  r["busy_seconds_per_iteration"] = training_total_.busy_seconds(mhz) / n;
+  // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
+  // when every cycle the model spends is accounted to a phase.
+  r["all_iterations"] = {{"count", all_iterations_}, {"seconds", seconds(all_total_)}};
+  r["kernel_seconds"] = body_end_.to_seconds();
+  json phases, stages;
+  double total = 0;
+  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
+    phases[name] = cycles / n;
+    total += cycles / n;
+  }
+  for (int s = 0; s < td3::kStageCount; ++s) {
+    stages[td3::stage_name(td3::Stage(s))] =
+        static_cast<double>(training_total_.stage_cycles[s]) / n;
+  }
+  r["cycles_per_iteration"] = {{"total", total}, {"by_phase", phases}, {"by_stage", stages}};
+  json seconds;
+  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
+    seconds[name] = cycles / n / (mhz * 1e6);
+  }
+  r["seconds_per_iteration_by_phase"] = seconds;
+
+  // Units: cumulative over the whole run (random start steps included); busy cycles of the
+  // PCIe bridge are picoseconds.
+  json units;
+  for (const Entry& e : units_) {
+    json u;
+    u["busy"] = e.unit->stats().busy_cycles();
+    u["busy_unit"] = e.unit == &pcie_ ? "ps" : "cycles";
+    for (const auto& [action, count] : e.unit->stats().actions()) u["actions"][action] = count;
+    units[e.name] = u;
+  }
+  r["units"] = units;
+  const uint64_t macs = array_.stats().action(modules::Counter::macs_fp32) +
+                        array_.stats().action(modules::Counter::macs_bfp);
+  const double pe = static_cast<double>(array_.pe_count());
+  const uint64_t array_busy = array_.stats().busy_cycles();
+  // The training iterations' MACs, and the FIPS these PEs would reach if every one of them did a
+  // useful MAC on every cycle and nothing else took time: the ceiling of any schedule.
+  const double macs_per_iteration =
+      static_cast<double>(of(training_counts_[0], modules::Counter::macs_fp32) +
+                          of(training_counts_[0], modules::Counter::macs_bfp)) /
+      n;
+  const double peak_fips = macs_per_iteration > 0 ? pe * mhz * 1e6 / macs_per_iteration : 0.0;
+  r["array"] = {
+      {"pe_count", array_.pe_count()},
+      {"macs", macs},
+      {"utilisation_while_busy", array_busy ? static_cast<double>(macs) / (pe * array_busy) : 0.0},
+      {"macs_per_iteration", macs_per_iteration},
+      {"peak_fips", peak_fips},
+      {"share_of_peak", peak_fips > 0 ? fips() / peak_fips : 0.0},
+  };
+  json buffers;
+  for (const modules::BramBuffer* b : {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_}) {
+    buffers[b->basename()] = {{"capacity_bytes", b->capacity_bytes()},
+                              {"reserved_bytes", b->reserved_bytes()},
+                              {"peak_bytes", b->peak_bytes()},
+                              {"bram36", b->bram36()},
+                              {"uram288", b->uram288()}};
+  }
+  r["buffers"] = buffers;
+  r["hbm"] = {{"storage_bytes", hbm_.storage_bytes()}, {"occupancy_bytes", hbm_.occupancy_bytes()}};
+  r["resources"] = resources();
+  r["power"] = power();
+  return r;
+}
+
+numerics::NumberFormat Td3liteTop::pe_format() const {
+  return config_.td3.numerics.widest();
+}
+
+modules::Costing Td3liteTop::costing() const {
+  return {config_.hw.resources, config_.hw.energy, pe_format()};
+}
+
+json Td3liteTop::resources() const {
+  const modules::Costing k = costing();
+  std::vector<std::pair<std::string, modules::Resources>> parts;
+  for (const Entry& e : units_) parts.emplace_back(e.name, e.unit->resources(k));
+  parts.emplace_back("controller", controller_.resources(k));
+  parts.emplace_back("shell", config_.hw.resources.shell);
+  auto as_json = [](const modules::Resources& r) {
+    return json{
+        {"ff", r.ff}, {"lut", r.lut}, {"bram36", r.bram36}, {"dsp", r.dsp}, {"uram", r.uram}};
+  };
+  json units;
+  modules::Resources total;
+  for (const auto& [name, r] : parts) {
+    units[name] = as_json(r);
+    total += r;
+  }
+  const modules::Resources& cap = config_.hw.device.capacity;
+  json over = json::array();
+  const std::pair<const char*, double> use[] = {{"ff", total.ff / cap.ff},
+                                                {"lut", total.lut / cap.lut},
+                                                {"bram36", total.bram36 / cap.bram36},
+                                                {"dsp", total.dsp / cap.dsp},
+                                                {"uram", cap.uram > 0 ? total.uram / cap.uram : 0}};
+  json utilisation;
+  for (const auto& [name, u] : use) {
+    utilisation[name] = u;
+    if (u > 1.0) over.push_back(name);
+  }
+  return {
+      {"units", units},           {"total", as_json(total)},    {"device", config_.hw.device.name},
+      {"capacity", as_json(cap)}, {"utilisation", utilisation}, {"fits", over.empty()},
+      {"over_capacity", over}};
+}
+
+json Td3liteTop::power() const {
+  const modules::Costing k = costing();
+  const modules::EnergyCosts& e = config_.hw.energy;
+  const double seconds = this->seconds(training_total_);
+  json units;
+  double dynamic = 0;
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const double pj = units_[u].unit->energy_pj(training_counts_[u], k);
+    const double w = seconds > 0 ? pj * 1e-12 / seconds : 0.0;
+    units[units_[u].name] = w;
+    dynamic += w;
+  }
+  const double total = e.static_w + dynamic;
+  return {{"static_w", e.static_w},
+          {"dynamic_w", dynamic},
+          {"total_w", total},
+          {"units_w", units},
+          {"fips_per_w", total > 0 ? fips() / total : 0.0}};
+}
+
+}  // namespace td3sim
