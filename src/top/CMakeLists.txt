@@ -7,6 +7,7 @@ target_link_libraries(td3sim_npy PRIVATE td3sim_options)
 add_library(td3sim_top
   checkpoint.cc
   config.cc
+  config_reader.cc
   dse.cc
   estimate_child.cc
   rollout.cc
