@@ -23,7 +23,12 @@ class ClockDomain {
   }
   // Whole cycles in t (t is a multiple of the period when it was made by time()).
   uint64_t cycles(const sc_core::sc_time& t) const { return t.value() / period_ps_; }
+  // The conversions between cycles and seconds (and the host's picoseconds), all here.
   double seconds(uint64_t cycles) const { return static_cast<double>(cycles) / (mhz_ * 1e6); }
+  double seconds(double cycles) const { return cycles / (mhz_ * 1e6); }
+  double cycles_in(double seconds) const { return seconds * mhz_ * 1e6; }
+  double cycles_in_ps(uint64_t ps) const { return static_cast<double>(ps) * mhz_ / 1e6; }
+  double hz() const { return mhz_ * 1e6; }
 
  private:
   double mhz_;

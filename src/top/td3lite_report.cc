@@ -22,14 +22,14 @@ json Td3liteTop::report() const {
   r["seconds_per_iteration"] = seconds(training_total_) / n;
   // The busy time of all phases, summed: the elapsed time in the sequential flow, more than it in
   // the overlapped one (the difference is the overlap).
-  r["busy_seconds_per_iteration"] = training_total_.busy_seconds(mhz) / n;
+  r["busy_seconds_per_iteration"] = training_total_.busy_seconds(clock_) / n;
   // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
   // when every cycle the model spends is accounted to a phase.
   r["all_iterations"] = {{"count", all_iterations_}, {"seconds", seconds(all_total_)}};
   r["kernel_seconds"] = body_end_.to_seconds();
   json phases, stages;
   double total = 0;
-  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
+  for (const auto& [name, cycles] : training_total_.phase_cycles(clock_)) {
     phases[name] = cycles / n;
     total += cycles / n;
   }
@@ -39,8 +39,8 @@ json Td3liteTop::report() const {
   }
   r["cycles_per_iteration"] = {{"total", total}, {"by_phase", phases}, {"by_stage", stages}};
   json seconds;
-  for (const auto& [name, cycles] : training_total_.phase_cycles(mhz)) {
-    seconds[name] = cycles / n / (mhz * 1e6);
+  for (const auto& [name, cycles] : training_total_.phase_cycles(clock_)) {
+    seconds[name] = clock_.seconds(cycles / n);
   }
   r["seconds_per_iteration_by_phase"] = seconds;
 
@@ -65,7 +65,7 @@ json Td3liteTop::report() const {
       static_cast<double>(of(training_counts_[0], modules::Counter::macs_fp32) +
                           of(training_counts_[0], modules::Counter::macs_bfp)) /
       n;
-  const double peak_fips = macs_per_iteration > 0 ? pe * mhz * 1e6 / macs_per_iteration : 0.0;
+  const double peak_fips = macs_per_iteration > 0 ? pe * clock_.hz() / macs_per_iteration : 0.0;
   r["array"] = {
       {"pe_count", array_.pe_count()},
       {"macs", macs},

@@ -14,9 +14,8 @@ uint64_t IterationTime::accelerator_cycles() const {
   return n;
 }
 
-double IterationTime::busy_seconds(double clock_mhz) const {
-  return static_cast<double>(accelerator_cycles()) / (clock_mhz * 1e6) +
-         static_cast<double>(host_ps + pcie_ps) * 1e-12;
+double IterationTime::busy_seconds(const modules::ClockDomain& clock) const {
+  return clock.seconds(accelerator_cycles()) + static_cast<double>(host_ps + pcie_ps) * 1e-12;
 }
 
 std::vector<std::string> IterationTime::phase_names() {
@@ -25,8 +24,9 @@ std::vector<std::string> IterationTime::phase_names() {
   return names;
 }
 
-std::vector<std::pair<std::string, double>> IterationTime::phase_cycles(double clock_mhz) const {
-  auto cycles = [clock_mhz](uint64_t ps) { return static_cast<double>(ps) * clock_mhz / 1e6; };
+std::vector<std::pair<std::string, double>> IterationTime::phase_cycles(
+    const modules::ClockDomain& clock) const {
+  auto cycles = [&clock](uint64_t ps) { return clock.cycles_in_ps(ps); };
   std::vector<std::pair<std::string, double>> out;
   for (const std::string& name : phase_names()) out.emplace_back(name, 0.0);
   out[0].second = cycles(host_ps);
@@ -262,7 +262,7 @@ void Td3liteTop::fence() {
 
 double Td3liteTop::seconds(const IterationTime& t) const {
   return controller_.flow() == modules::Flow::overlapped ? t.elapsed_seconds()
-                                                         : t.busy_seconds(config_.hw.clock_mhz);
+                                                         : t.busy_seconds(clock_);
 }
 
 json Td3liteTop::save() const {

@@ -54,11 +54,11 @@ struct IterationTime {
   uint64_t accelerator_cycles() const;
   // The busy time of every phase, summed (the elapsed time when the phases do not overlap,
   // computed at the exact clock frequency).
-  double busy_seconds(double clock_mhz) const;
+  double busy_seconds(const modules::ClockDomain& clock) const;
   double elapsed_seconds() const { return static_cast<double>(elapsed_ps) * 1e-12; }
   // Cycles by reporting phase: host, pcie, then td3::Phase (host and PCIe converted at the
   // accelerator clock, so every phase is in one unit).
-  std::vector<std::pair<std::string, double>> phase_cycles(double clock_mhz) const;
+  std::vector<std::pair<std::string, double>> phase_cycles(const modules::ClockDomain& clock) const;
   static std::vector<std::string> phase_names();  // the order of phase_cycles
   IterationTime& operator+=(const IterationTime& o);
 };
@@ -90,6 +90,7 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   // The seconds an IterationTime counts for in this flow: the busy sum (sequential) or the
   // elapsed time (overlapped).
   double seconds(const IterationTime& t) const;
+  const modules::ClockDomain& clock() const { return clock_; }
 
   const IterationTime& training_total() const { return training_total_; }
   int64_t training_iterations() const { return training_iterations_; }

@@ -143,12 +143,11 @@ void Trainer::end_episode(bool terminated, bool truncated) {
 
 void Trainer::write_cycles_row() {
   const IterationTime& t = top_->last_iteration();
-  const double mhz = config_.hw.clock_mhz;
   std::string row = std::to_string(step_);
   char cell[40];
-  std::snprintf(cell, sizeof cell, ",%.10g", top_->seconds(t) * mhz * 1e6);
+  std::snprintf(cell, sizeof cell, ",%.10g", top_->clock().cycles_in(top_->seconds(t)));
   row += cell;
-  for (const auto& [name, cycles] : t.phase_cycles(mhz)) {
+  for (const auto& [name, cycles] : t.phase_cycles(top_->clock())) {
     std::snprintf(cell, sizeof cell, ",%.10g", cycles);
     row += cell;
   }
