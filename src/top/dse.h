@@ -17,22 +17,10 @@
 //   out: reports             # default: reports
 
 #include <string>
-#include <utility>
-#include <vector>
+
+#include "top/config.h"
 
 namespace td3sim {
-
-struct DseConfig {
-  std::string name, env, variant, hw, out;
-  int64_t iterations = 20;
-  std::vector<std::pair<std::string, std::string>> set;
-  std::vector<std::pair<std::string, std::vector<std::string>>> grid;  // keys, values
-};
-
-// Loads and checks a DSE file (ConfigError naming file:line, key, value and what is allowed), and
-// loads every point's effective config as its estimate will, so that a bad `set:` or `grid:` key
-// or value fails here, before any point runs. A grid has at most 10000 points.
-DseConfig load_dse(const std::string& path);
 
 // Runs every point with `binary`; returns the CSV's path. Throws ConfigError when a point's
 // estimate fails (its message names the point).
