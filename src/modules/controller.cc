@@ -132,22 +132,6 @@ void Controller::advance(uint64_t cycles) {
   if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
-bool Controller::transient_stage() const {
-  // What BP needs stays until its BP has run: the batch and the actor step's activations until
-  // the iteration ends, the critic step's FW activations until critic_bp ends (close_stage).
-  // Target networks' activations and BP's deltas are gone once their stage ends.
-  switch (static_cast<Stage>(current_stage_)) {
-    case Stage::decision:
-    case Stage::target_actor_fw:
-    case Stage::target_critic_fw:
-    case Stage::critic_bp:
-    case Stage::actor_bp:
-      return true;
-    default:
-      return false;
-  }
-}
-
 void Controller::join_heads() {
   const uint64_t slower = std::max(head_cycles_[0], head_cycles_[1]);
   head_cycles_ = {0, 0};
@@ -156,14 +140,12 @@ void Controller::join_heads() {
 
 void Controller::close_stage() {
   join_heads();
-  OccupancyExtension dead;
-  dead.release = transient_;
-  transient_ = 0;
-  if (current_stage_ == static_cast<int>(Stage::critic_bp)) {
-    dead.release += critic_fw_;
-    critic_fw_ = 0;
+  if (current_stage_ >= 0) {  // what td3's buffer plan says is dead now
+    OccupancyExtension dead;
+    dead.release = dying_[current_stage_];
+    dying_[current_stage_] = 0;
+    occupy(Unit::intermediate_buffer, dead);
   }
-  occupy(Unit::intermediate_buffer, dead);
   current_stage_ = -1;
   if (tracer_) {
     tracer_->value(kTracePhase, now(), 0);
@@ -229,8 +211,9 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
                                          at + read, filling(c_bytes));
     slowest =
         std::max({slowest, inter, memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes, at)});
-    if (transient_stage()) transient_ += c_bytes;
-    if (current_stage_ == static_cast<int>(Stage::critic_fw)) critic_fw_ += c_bytes;
+    if (const auto dies = td3::results_die_after(static_cast<Stage>(current_stage_))) {
+      dying_[static_cast<int>(*dies)] += c_bytes;
+    }
   }
   if (beside) {
     head_cycles_[g.head] += slowest;
@@ -264,12 +247,12 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
   op.compute = &compute;
   const uint64_t unit = send(Unit::wuu);
   op.compute = nullptr;
-  // An optimizer step reads one gradient per parameter from the gradient buffer; everything
-  // else (θ, optimizer state, target weights) lives in the weight buffer.
-  const bool optimizer = current_stage_ != static_cast<int>(Stage::target_sync);
-  const int64_t weight_words = f.words_read - (optimizer ? 1 : 0);
-  const uint64_t grads =
-      optimizer ? memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND, f.elements * kWord) : 0;
+  // The gradients come from the gradient buffer (and are dead after the step); everything else
+  // (θ, optimizer state, target weights) lives in the weight buffer.
+  const bool optimizer = f.gradient_words > 0;
+  const int64_t weight_words = f.words_read - f.gradient_words;
+  const uint64_t grads = memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND,
+                                f.elements * f.gradient_words * kWord);
   const uint64_t weight_reads =
       memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord);
   const uint64_t weights =
@@ -419,7 +402,7 @@ void Controller::decide(Command& c, bool within_training) {
   if (!within_training) {
     agent_.set_executor(nullptr);
     occupy(Unit::intermediate_buffer, draining());
-    critic_fw_ = 0;
+    dying_ = {};
   }
   std::memcpy(c.reply, a.data(), a.size() * sizeof(float));
 }
@@ -452,7 +435,7 @@ void Controller::train() {
   close_stage();
   training_ = false;
   occupy(Unit::intermediate_buffer, draining());
-  critic_fw_ = 0;
+  dying_ = {};
   advance(0);
 }
 

@@ -161,7 +161,6 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   void begin_stage(td3::Stage s);
   void close_stage();
   void join_heads();             // the heads split: time moves on by the slower head's cycles
-  bool transient_stage() const;  // the current stage's results are dropped at its end
   sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
   td3::Agent& agent_;
@@ -185,8 +184,8 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t local_ = 0;  // cycles the thread is ahead of the kernel
   int current_stage_ = -1;
   bool training_ = false, updates_actor_ = false, serving_decision_ = false;
-  int64_t transient_ = 0;  // intermediate-buffer bytes the current stage releases at its end
-  int64_t critic_fw_ = 0;  // the critics' FW activations: dead once critic_bp has used them
+  // Intermediate-buffer bytes that die at the end of each stage (td3::results_die_after).
+  std::array<int64_t, td3::kStageCount> dying_{};
   std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork
 };
 

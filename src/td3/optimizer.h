@@ -112,8 +112,8 @@ int64_t updated_params(const Dense<S>& d) {
 // reads θ, g, v and writes θ, v. Adam 7 multiplies, 4 adds, 2 specials; reads θ, g, m, v and
 // writes θ, m, v.
 inline FpOp optimizer_op(const OptimizerConfig& c, Net net, int64_t params) {
-  if (c.kind == OptimizerKind::rmsprop) return FpOp{net, params, 4, 3, 2, 3, 2};
-  return FpOp{net, params, 7, 4, 2, 4, 3};
+  if (c.kind == OptimizerKind::rmsprop) return FpOp{net, params, 4, 3, 2, 3, 2, 1};
+  return FpOp{net, params, 7, 4, 2, 4, 3, 1};
 }
 
 // The target update of `params` parameters: soft τ θ + (1 − τ) θ' (2 multiplies, an add; reads

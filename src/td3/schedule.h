@@ -9,6 +9,7 @@
 // carry what a timing model needs (shapes, formats, element and operation counts), never data.
 
 #include <cstdint>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
@@ -55,6 +56,25 @@ enum class Phase { decision, sample, forward, backward, loss, weight_update, tar
 inline constexpr int kPhaseCount = 7;
 
 Phase phase_of(Stage s);
+// The buffer plan: how long a stage's GEMM results live in the intermediate buffer. What BP needs
+// stays until its BP has run: the batch and the actor step's activations until the iteration
+// ends (nullopt), the critic step's FW activations until critic_bp ends; the decision's, the
+// target networks' activations and BP's deltas are dead once their own stage ends.
+inline std::optional<Stage> results_die_after(Stage s) {
+  switch (s) {
+    case Stage::decision:
+    case Stage::target_actor_fw:
+    case Stage::target_critic_fw:
+    case Stage::critic_bp:
+    case Stage::actor_bp:
+      return s;
+    case Stage::critic_fw:
+      return Stage::critic_bp;
+    default:
+      return std::nullopt;
+  }
+}
+
 // Whether the main actor's weights are final for this iteration from the start of stage `s` on
 // (so a decision may be served there and see what it would see after the iteration): always in
 // an iteration that does not step the actor, else from target_sync on (it writes only targets).
@@ -90,6 +110,9 @@ struct FpOp {
   int64_t elements = 0;
   int multiplies = 0, adds = 0, specials = 0;
   int64_t words_read = 0, words_written = 0;  // fp32 words moved per element in total
+  // Of words_read, those that are weight gradients (an optimizer step: one per parameter, and
+  // the gradients are dead after it); the rest are weights, optimizer state or targets.
+  int64_t gradient_words = 0;
 };
 
 // Random numbers drawn from the LFSR unit.
