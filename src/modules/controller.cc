@@ -251,8 +251,8 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
   // (θ, optimizer state, target weights) lives in the weight buffer.
   const bool optimizer = f.gradient_words > 0;
   const int64_t weight_words = f.words_read - f.gradient_words;
-  const uint64_t grads = memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND,
-                                f.elements * f.gradient_words * kWord);
+  const uint64_t grads =
+      memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND, f.elements * f.gradient_words * kWord);
   const uint64_t weight_reads =
       memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord);
   const uint64_t weights =
