@@ -1,8 +1,8 @@
 // GEMM and quantization times of the numerics layer at the training loop's shapes (Google
 // Benchmark): Eigen's fp32 product, the whole BFP12 and BFP24 GEMMs (both operands quantized,
 // nearest even, whole-matrix blocks, exact accumulator: TD3lite's and BFP24's configuration), the
-// BFP12 product of already quantized operands, and the quantization of one operand alone.
-// Arguments: M, K, N.
+// BFP12 and BFP24 products of already quantized operands, and the quantization of one operand
+// alone. Arguments: M, K, N.
 //   numerics_bench --benchmark_filter=/256/256/256
 #include <benchmark/benchmark.h>
 
@@ -66,10 +66,11 @@ void BM_BfpGemm(benchmark::State& state) {
   }
 }
 
-void BM_Bfp12ProductOnly(benchmark::State& state) {
+template <int kMantissaBits>
+void BM_BfpProductOnly(benchmark::State& state) {
   Shapes s(state);
-  const BfpMatrix qa = td3sim::numerics::quantize(s.a, bfp12(), Operand::left);
-  const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp12(), Operand::right);
+  const BfpMatrix qa = td3sim::numerics::quantize(s.a, bfp(kMantissaBits), Operand::left);
+  const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp(kMantissaBits), Operand::right);
   for (auto _ : state) {
     td3sim::numerics::bfp_gemm(qa, qb, 0, s.out);
     benchmark::DoNotOptimize(s.out.data());
@@ -106,7 +107,8 @@ void training_shapes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Fp32Gemm)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 12)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 24)->Apply(training_shapes);
-BENCHMARK(BM_Bfp12ProductOnly)->Apply(training_shapes);
+BENCHMARK_TEMPLATE(BM_BfpProductOnly, 12)->Apply(training_shapes);
+BENCHMARK_TEMPLATE(BM_BfpProductOnly, 24)->Apply(training_shapes);
 BENCHMARK(BM_Bfp12QuantizeOnly)->Apply(training_shapes);
 
 }  // namespace

@@ -12,6 +12,9 @@
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__)
 #include <immintrin.h>
 #define TD3SIM_INT16_GEMM 1
+#if defined(__AVX512IFMA__)
+#define TD3SIM_IFMA_GEMM 1
+#endif
 #endif
 
 namespace td3sim::numerics {
@@ -223,6 +226,68 @@ void int16_tile_rows(int rows, const Int16Tile& t) {
 }
 #endif  // TD3SIM_INT16_GEMM
 
+#ifdef TD3SIM_IFMA_GEMM
+// The IFMA kernel: exact int64 sums of products of mantissas of up to 24 bits, 8 outputs per zmm,
+// by vpmadd52luq (the low 52 bits of the product of two unsigned 52-bit lanes, added to a 64-bit
+// lane). It multiplies unsigned operands, so each mantissa is offset to a' = q + 2^m in
+// [1, 2^(m+1)); a product a'b' < 2^50 is then exact in 52 bits, and
+//   sum_k a'b' = sum_k ab + 2^mB sum_k a + 2^mA sum_k b + L 2^(mA + mB),
+// so S = sum_k ab follows from the row and column sums of the mantissas. The lanes add modulo
+// 2^64, which is harmless: S itself is below 2^63 in magnitude wherever this kernel runs.
+// A is packed row by row, B as panels of 8 columns as [k][column]; rows and columns past the
+// edges are zeros, whose results are never stored.
+constexpr int kIfmaRows = 6;    // rows of A per register tile
+constexpr int kIfmaPanels = 4;  // panels of 8 columns per register tile: 24 accumulators
+constexpr int kIfmaLanes = 8;
+
+inline __m512i multiply_add_low52(__m512i sum, __m512i a, __m512i b) {
+  // The instruction itself, for the same reason as multiply_add_pairs.
+  __asm__("vpmadd52luq %2, %1, %0" : "+v"(sum) : "v"(a), "v"(b));
+  return sum;
+}
+
+struct IfmaTile {
+  const uint64_t* a[kIfmaRows];  // the tile's rows of offset mantissas
+  const uint64_t* b;             // kIfmaPanels panels of offset mantissas, panel_stride apart
+  Index panel_stride;
+  Index length;
+  const uint64_t* row_offset;  // per row: 2^mB sum_k a + L 2^(mA + mB)
+  const uint64_t* col_offset;  // per column: 2^mA sum_k b
+  int64_t* sums;               // kIfmaRows x kIfmaPanels x 8: S of every output of the tile
+};
+
+void ifma_tile(const IfmaTile& t) {
+  __m512i acc[kIfmaRows][kIfmaPanels];
+#pragma GCC unroll 32
+  for (int r = 0; r < kIfmaRows; ++r) {
+    for (int p = 0; p < kIfmaPanels; ++p) acc[r][p] = _mm512_setzero_si512();
+  }
+  for (Index k = 0; k < t.length; ++k) {
+    __m512i b[kIfmaPanels];
+#pragma GCC unroll 4
+    for (int p = 0; p < kIfmaPanels; ++p) {
+      b[p] = _mm512_loadu_si512(t.b + p * t.panel_stride + k * kIfmaLanes);
+    }
+#pragma GCC unroll 6
+    for (int r = 0; r < kIfmaRows; ++r) {
+      const __m512i a = _mm512_set1_epi64(static_cast<long long>(t.a[r][k]));
+#pragma GCC unroll 4
+      for (int p = 0; p < kIfmaPanels; ++p) acc[r][p] = multiply_add_low52(acc[r][p], a, b[p]);
+    }
+  }
+#pragma GCC unroll 6
+  for (int r = 0; r < kIfmaRows; ++r) {
+    const __m512i row = _mm512_set1_epi64(static_cast<long long>(t.row_offset[r]));
+#pragma GCC unroll 4
+    for (int p = 0; p < kIfmaPanels; ++p) {
+      const __m512i col = _mm512_loadu_si512(t.col_offset + p * kIfmaLanes);
+      const __m512i sum = _mm512_sub_epi64(_mm512_sub_epi64(acc[r][p], row), col);
+      _mm512_storeu_si512(t.sums + (r * kIfmaPanels + p) * kIfmaLanes, sum);
+    }
+  }
+}
+#endif  // TD3SIM_IFMA_GEMM
+
 std::string shapes(const char* kernel, Index a_rows, Index a_cols, Index b_rows, Index b_cols) {
   return std::string(kernel) + ": A is " + std::to_string(a_rows) + "x" + std::to_string(a_cols) +
          ", B is " + std::to_string(b_rows) + "x" + std::to_string(b_cols) +
@@ -240,6 +305,8 @@ struct Workspace {
   std::vector<int16_t> a_int16;  // the int16 kernel's packed A
   std::vector<int32_t> b_pairs;  // and B
   std::vector<float> row_scale_fp32, col_scale_fp32;
+  std::vector<uint64_t> a_offset, b_offset;      // the IFMA kernel's packed A and B
+  std::vector<uint64_t> row_offset, col_offset;  // and its corrections
   std::vector<int64_t> accumulators64;
   std::vector<Int128> accumulators128;
 };
@@ -251,8 +318,8 @@ Workspace& thread_workspace() {
 
 class BfpGemm {
  public:
-  BfpGemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, bool scalar_only)
-      : a_(a), b_(b), scalar_only_(scalar_only) {
+  BfpGemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels)
+      : a_(a), b_(b), kernels_(kernels) {
     if (a.cols() != b.rows()) {
       throw std::invalid_argument(shapes("bfp_gemm", a.rows(), a.cols(), b.rows(), b.cols()));
     }
@@ -314,22 +381,145 @@ class BfpGemm {
 
   void evaluate(const Segment& segment, Matrix& values) {
     const UInt128 bound = static_cast<UInt128>(segment.length()) * max_product_;
-    if (!scalar_only_ && bound <= kExactInDouble) {
-      const Index chunk = int16_chunk();
-      if (chunk > 0) {
-        evaluate_int16(segment, chunk, values);
-      } else {
-        evaluate_in_double(segment, values);
-      }
+    const bool fast = kernels_ != BfpKernels::scalar, native = kernels_ == BfpKernels::all;
+    const Index chunk = native ? int16_chunk() : 0;
+    if (fast && bound <= kExactInDouble && chunk > 0) {
+      evaluate_int16(segment, chunk, values);
       if (saturates(bound)) recompute_saturating_rows(segment, bound, values);
       return;
     }
-    if (!scalar_only_ && !saturates(bound) && bound < kExactInInt64) {
+    if (native && have_ifma() && !saturates(bound) && bound < kExactInInt64) {
+      evaluate_ifma(segment, bound, values);
+      return;
+    }
+    if (fast && bound <= kExactInDouble) {
+      evaluate_in_double(segment, values);
+      if (saturates(bound)) recompute_saturating_rows(segment, bound, values);
+      return;
+    }
+    if (fast && !saturates(bound) && bound < kExactInInt64) {
       evaluate_k_chunks(segment, values);
       return;
     }
     for (Index i = 0; i < a_.rows(); ++i) evaluate_row_scalar(segment, bound, i, values);
   }
+
+  static constexpr bool have_ifma() {
+#ifdef TD3SIM_IFMA_GEMM
+    return true;
+#else
+    return false;
+#endif
+  }
+
+#ifdef TD3SIM_IFMA_GEMM
+  void evaluate_ifma(const Segment& segment, UInt128 bound, Matrix& values) {
+    const Index rows = a_.rows(), cols = b_.cols(), length = segment.length();
+    if (rows == 0 || cols == 0) return;
+    const int m_a = a_.format.mantissa_bits, m_b = b_.format.mantissa_bits;
+    const Index row_tiles = (rows + kIfmaRows - 1) / kIfmaRows;
+    const Index panels = (cols + kIfmaLanes - 1) / kIfmaLanes;
+    const Index padded_panels = (panels + kIfmaPanels - 1) / kIfmaPanels * kIfmaPanels;
+    const Index padded_cols = padded_panels * kIfmaLanes;
+    const Index panel_stride = length * kIfmaLanes;
+    const uint64_t a_shift = uint64_t{1} << m_a, b_shift = uint64_t{1} << m_b;
+
+    // A: offset mantissas row by row, then one row of zeros for the tiles' padding rows; the row
+    // corrections. (Buffers are resized, not refilled: a fill of the whole buffer costs 3% of
+    // BFP24's iteration.)
+    work_.a_offset.resize(static_cast<size_t>((rows + 1) * length));
+    work_.row_offset.assign(static_cast<size_t>(row_tiles * kIfmaRows), 0);
+    std::fill(work_.a_offset.begin() + rows * length, work_.a_offset.end(), 0);
+    const __m512i a_bias = _mm512_set1_epi64(static_cast<long long>(a_shift));
+    for (Index i = 0; i < rows; ++i) {
+      const int32_t* in = a_.mantissas.row(i).data() + segment.begin;
+      uint64_t* out = work_.a_offset.data() + i * length;
+      __m512i sum = _mm512_setzero_si512();
+      for (Index k = 0; k < length; k += kIfmaLanes) {
+        const Index width = std::min<Index>(kIfmaLanes, length - k);
+        const auto mask = static_cast<__mmask8>((1u << width) - 1);
+        const __m512i q = _mm512_cvtepi32_epi64(_mm256_maskz_loadu_epi32(mask, in + k));
+        sum = _mm512_add_epi64(sum, q);
+        _mm512_mask_storeu_epi64(out + k, mask, _mm512_add_epi64(q, a_bias));
+      }
+      work_.row_offset[i] = (static_cast<uint64_t>(_mm512_reduce_add_epi64(sum)) << m_b) +
+                            (static_cast<uint64_t>(length) << (m_a + m_b));
+    }
+    const uint64_t* zero_row = work_.a_offset.data() + rows * length;
+    // B: offset mantissas as panels of 8 columns, [k][column]; the column corrections.
+    work_.b_offset.resize(static_cast<size_t>(padded_panels * panel_stride));
+    std::fill(work_.b_offset.begin() + panels * panel_stride, work_.b_offset.end(), 0);
+    work_.col_offset.assign(static_cast<size_t>(padded_cols), 0);
+    const __m512i b_bias = _mm512_set1_epi64(static_cast<long long>(b_shift));
+    const Index b_stride = b_.mantissas.outerStride();
+    for (Index panel = 0; panel < panels; ++panel) {
+      const Index first = panel * kIfmaLanes, width = std::min<Index>(kIfmaLanes, cols - first);
+      const auto mask = static_cast<__mmask8>((1u << width) - 1);
+      const int32_t* in = b_.mantissas.data() + segment.begin * b_stride + first;
+      uint64_t* out = work_.b_offset.data() + panel * panel_stride;
+      __m512i sum = _mm512_setzero_si512();
+      for (Index k = 0; k < length; ++k) {
+        const __m512i q = _mm512_cvtepi32_epi64(_mm256_maskz_loadu_epi32(mask, in + k * b_stride));
+        sum = _mm512_add_epi64(sum, q);
+        _mm512_storeu_si512(out + k * kIfmaLanes, _mm512_maskz_add_epi64(mask, q, b_bias));
+      }
+      _mm512_storeu_si512(work_.col_offset.data() + first, _mm512_slli_epi64(sum, m_a));
+    }
+
+    const bool fp32_result = fp32_scalings_exact(bit_length(bound));
+    if (fp32_result) {
+      work_.row_scale_fp32.assign(row_scale_.begin(), row_scale_.end());
+      work_.col_scale_fp32.assign(col_scale_.begin(), col_scale_.end());
+      work_.col_scale_fp32.resize(static_cast<size_t>(padded_cols), 1.0f);
+    }
+    const float* const row_scale_fp32 = work_.row_scale_fp32.data();
+    const float* const col_scale_fp32 = work_.col_scale_fp32.data();
+    alignas(64) int64_t sums[kIfmaRows * kIfmaPanels * kIfmaLanes];
+    IfmaTile tile{};
+    tile.panel_stride = panel_stride;
+    tile.length = length;
+    tile.sums = sums;
+    for (Index panel = 0; panel < padded_panels; panel += kIfmaPanels) {
+      const Index first = panel * kIfmaLanes;
+      tile.b = work_.b_offset.data() + panel * panel_stride;
+      tile.col_offset = work_.col_offset.data() + first;
+      for (Index t = 0; t < row_tiles; ++t) {
+        const Index i0 = t * kIfmaRows;
+        const int tile_rows = static_cast<int>(std::min<Index>(kIfmaRows, rows - i0));
+        for (int r = 0; r < kIfmaRows; ++r) {
+          tile.a[r] = r < tile_rows ? work_.a_offset.data() + (i0 + r) * length : zero_row;
+        }
+        tile.row_offset = work_.row_offset.data() + i0;
+        ifma_tile(tile);
+        for (int r = 0; r < tile_rows; ++r) {
+          const Index i = i0 + r;
+          float* out = values.row(i).data();
+          const __m256 row_scale = _mm256_set1_ps(row_scale_fp32[i]);
+          for (int p = 0; p < kIfmaPanels; ++p) {
+            const Index j0 = first + p * kIfmaLanes;
+            if (j0 >= cols) break;
+            const int64_t* s = sums + (r * kIfmaPanels + p) * kIfmaLanes;
+            const Index width = std::min<Index>(kIfmaLanes, cols - j0);
+            if (fp32_result) {
+              // int64 -> fp32 rounds once; both scalings are then exact.
+              const __m256 v =
+                  _mm256_mul_ps(_mm256_mul_ps(_mm512_cvtepi64_ps(_mm512_load_si512(s)), row_scale),
+                                _mm256_loadu_ps(col_scale_fp32 + j0));
+              _mm256_mask_storeu_ps(out + j0, static_cast<__mmask8>((1u << width) - 1), v);
+            } else {
+              for (Index j = j0; j < j0 + width; ++j) {
+                out[j] = round_to_float(s[j - j0], row_exponent_[i] + col_exponent_[j],
+                                        row_scale_[i], col_scale_[j]);
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+#else
+  void evaluate_ifma(const Segment&, UInt128, Matrix&) {}
+#endif
 
   void evaluate_in_double(const Segment& segment, Matrix& values) {
     prepare_doubles();
@@ -397,7 +587,7 @@ class BfpGemm {
     tile.chunk_pairs = chunk / 2;
     tile.c_stride = values.outerStride();
     tile.partial = partial;
-    tile.fp32_result = pairs <= tile.chunk_pairs && fp32_scalings_exact();
+    tile.fp32_result = pairs <= tile.chunk_pairs && fp32_scalings_exact(31);
     if (tile.fp32_result) {
       work_.row_scale_fp32.assign(row_scale_.begin(), row_scale_.end());
       work_.col_scale_fp32.assign(col_scale_.begin(), col_scale_.end());
@@ -424,17 +614,20 @@ class BfpGemm {
     }
   }
 
-  // Both scales are fp32 values, and for int32 sums S (1 <= |S| < 2^31) S * 2^row_exponent and
-  // then * 2^col_exponent stay within fp32's normal range [2^-126, 2^128) for every output.
-  bool fp32_scalings_exact() const {
-    const auto [row_min, row_max] = std::minmax_element(row_exponent_.begin(), row_exponent_.end());
-    const auto [col_min, col_max] = std::minmax_element(col_exponent_.begin(), col_exponent_.end());
-    return *row_min >= -126 && *row_max <= 96 && *col_min >= -126 && *col_max <= 127 &&
-           *row_min + *col_min >= -126 && *row_max + *col_max <= 96;
-  }
 #else
   void evaluate_int16(const Segment&, Index, Matrix&) {}
 #endif
+
+  // Both scales are fp32 values, and for integer sums S with 1 <= |S| <= 2^sum_bits (so that
+  // fp32(S) <= 2^sum_bits too), S * 2^row_exponent and then * 2^col_exponent stay within fp32's
+  // normal range [2^-126, 2^128) for every output.
+  bool fp32_scalings_exact(int sum_bits) const {
+    const auto [row_min, row_max] = std::minmax_element(row_exponent_.begin(), row_exponent_.end());
+    const auto [col_min, col_max] = std::minmax_element(col_exponent_.begin(), col_exponent_.end());
+    const int top = 127 - sum_bits;
+    return *row_min >= -126 && *row_max <= top && *col_min >= -126 && *col_max <= 127 &&
+           *row_min + *col_min >= -126 && *row_max + *col_max <= top;
+  }
 
   // Runs of k short enough for their sums to be exact in a double (BFP24: 32, since its products
   // stay below 2^48; mantissas of at most 24 bits always allow 32), each one double GEMM, the runs'
@@ -583,7 +776,7 @@ class BfpGemm {
 
   const BfpMatrix& a_;
   const BfpMatrix& b_;
-  const bool scalar_only_;
+  const BfpKernels kernels_;
   int64_t accumulator_limit_ = 0;  // 0: exact
   UInt128 max_product_ = 0;        // (2^mA - 1) * (2^mB - 1)
   std::vector<int> row_exponent_, col_exponent_;
@@ -657,13 +850,17 @@ Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits) {
 }
 
 void bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, Matrix& out) {
-  BfpGemm(a, b, accumulator_bits, false).run(out);
+  BfpGemm(a, b, accumulator_bits, BfpKernels::all).run(out);
+}
+
+Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels) {
+  Matrix out;
+  BfpGemm(a, b, accumulator_bits, kernels).run(out);
+  return out;
 }
 
 Matrix bfp_gemm_scalar(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits) {
-  Matrix out;
-  BfpGemm(a, b, accumulator_bits, true).run(out);
-  return out;
+  return bfp_gemm(a, b, accumulator_bits, BfpKernels::scalar);
 }
 
 }  // namespace td3sim::numerics

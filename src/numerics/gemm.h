@@ -16,6 +16,12 @@
 //    doubles, exact below 2^53. Each output is then scaled and rounded as in the double path, or,
 //    for a sum of one chunk whose scalings stay in fp32's normal range, converted to fp32 (one
 //    rounding of the integer) and scaled exactly by the two fp32 powers of two.
+//  - int64 by IFMA (AVX-512 IFMA's vpmadd52luq, where the build has it): where the int16 kernel
+//    does not apply, the accumulator cannot saturate and the sum fits int64 (BFP16 to BFP24).
+//    Mantissas offset to be positive are multiplied exactly in 52 bits and summed in int64 lanes;
+//    the offsets' contribution, known from the row and column sums, is subtracted. Each output is
+//    then rounded once: int64 to fp32 and two exact power-of-two scalings where they stay in
+//    fp32's normal range, else as the scalar kernel rounds.
 //  - double: Eigen multiplies the mantissas as doubles. Exact when L (2^mA - 1)(2^mB - 1) <= 2^53,
 //    since every partial sum, in any order and with or without FMA, is then an integer below
 //    2^53 (BFP12: L up to about 5e8; BFP24: L <= 32). Scaling by 2^sA and 2^sB in double is exact
@@ -50,6 +56,15 @@ Matrix fp32_gemm(const ConstMatrixRef& a, const ConstMatrixRef& b);
 
 // BFP product of quantized operands; accumulator_bits: 0 (exact) or in [2, 64].
 Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits = 0);
+
+// Which of the kernels above a BFP product may use. Every choice gives the same bits; tests and
+// benchmarks pick one to check or time it.
+enum class BfpKernels {
+  all,       // every fast path of this build (int16 and IFMA need AVX-512)
+  portable,  // the ones any CPU runs: the double GEMM, runs of k and the scalar kernel
+  scalar,    // the scalar integer kernel alone
+};
+Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels);
 
 // The same result by the scalar integer kernel alone (for tests and benchmarks).
 Matrix bfp_gemm_scalar(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits = 0);

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "numerics/gemm.h"
@@ -81,16 +82,33 @@ struct Kernels<float> {
   }
 
  private:
+  template <class X>
+  static const Mat<float>& plain(const X& x, Mat<float>& scratch) {
+    if constexpr (std::is_same_v<X, Mat<float>>) {
+      return x;
+    } else {
+      scratch = x;
+      return scratch;
+    }
+  }
+
   template <class A, class B>
   void run(GemmKind kind, const A& a, const B& b, const numerics::GemmFormat& f, Mat<float>& out,
            const Extent& extent = {}) const {
     auto compute = [&] {
       if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
         out.noalias() = a * b;
-      } else if (rng) {
-        numerics::gemm(a, b, f, *rng, out);
+        return;
+      }
+      // A transposed operand is copied into this thread's scratch (binding it to gemm's Ref
+      // would allocate a fresh temporary, and page-fault it, on every call).
+      thread_local Mat<float> a_scratch, b_scratch;
+      const Mat<float>& pa = plain(a, a_scratch);
+      const Mat<float>& pb = plain(b, b_scratch);
+      if (rng) {
+        numerics::gemm(pa, pb, f, *rng, out);
       } else {
-        numerics::gemm(a, b, f, out);
+        numerics::gemm(pa, pb, f, out);
       }
     };
     if (executor) {

@@ -122,6 +122,16 @@ std::vector<BlockPair> block_pairs(int m_left, int m_right) {
   };
 }
 
+// Each kernel set of bfp_gemm (this build's fast paths; the portable ones, which machines
+// without AVX-512 run; the scalar kernel) gives `expected` bit for bit.
+void expect_every_kernel_set(const BfpMatrix& qa, const BfpMatrix& qb, int accumulator_bits,
+                             const Matrix& expected) {
+  for (const BfpKernels kernels : {BfpKernels::all, BfpKernels::portable, BfpKernels::scalar}) {
+    EXPECT_TRUE(identical(bfp_gemm(qa, qb, accumulator_bits, kernels), expected))
+        << "kernels " << static_cast<int>(kernels) << " (0 all, 1 portable, 2 scalar)";
+  }
+}
+
 void expect_kernels_match_reference(const Matrix& a, const Matrix& b, const BlockPair& pair,
                                     int accumulator_bits = 0) {
   SCOPED_TRACE(describe(pair, a.rows(), a.cols(), b.cols()) + " acc " +
@@ -129,8 +139,7 @@ void expect_kernels_match_reference(const Matrix& a, const Matrix& b, const Bloc
   const BfpMatrix qa = quantize(a, pair.left, Operand::left);
   const BfpMatrix qb = quantize(b, pair.right, Operand::right);
   const Matrix expected = reference_gemm(qa, qb, accumulator_bits);
-  EXPECT_TRUE(identical(bfp_gemm(qa, qb, accumulator_bits), expected));
-  EXPECT_TRUE(identical(bfp_gemm_scalar(qa, qb, accumulator_bits), expected));
+  expect_every_kernel_set(qa, qb, accumulator_bits, expected);
 }
 
 TEST(BfpGemm, BitIdenticalToTheScalarReference) {
@@ -161,8 +170,8 @@ TEST(BfpGemm, BitIdenticalForRandomShapes) {
   }
 }
 
-// The training loop's size: the fast path (BFP12, exact in double) and the int64 fallback
-// (BFP24, K = 256 needs 56 bits) against the reference.
+// The training loop's size against the reference: BFP12 (int16 kernel, or a double GEMM) and
+// BFP24 (K = 256 needs 56 bits: IFMA's int64 lanes, or runs of k in double summed in int64).
 TEST(BfpGemm, BitIdenticalAtTrainingSizes) {
   Rng rng(23);
   const Matrix a = random_matrix(256, 256, rng, 8.0);
@@ -170,7 +179,8 @@ TEST(BfpGemm, BitIdenticalAtTrainingSizes) {
   for (const int m : {12, 24}) {
     const BfpMatrix qa = quantize(a, bfp(m), Operand::left);
     const BfpMatrix qb = quantize(b, bfp(m), Operand::right);
-    EXPECT_TRUE(identical(bfp_gemm(qa, qb), reference_gemm(qa, qb))) << "m = " << m;
+    SCOPED_TRACE("m = " + std::to_string(m));
+    expect_every_kernel_set(qa, qb, 0, reference_gemm(qa, qb));
   }
 }
 
@@ -207,9 +217,7 @@ void expect_exact_at_mantissa_limits(int m_left, int m_right, Index chunk, Rng& 
       const BfpMatrix qb = quantize(b, bfp(m_right), Operand::right);
       ASSERT_EQ(std::abs(qa.mantissas(0, 0)), max_a);
       ASSERT_EQ(std::abs(qb.mantissas(0, 0)), max_b);
-      const Matrix expected = reference_gemm(qa, qb);
-      EXPECT_TRUE(identical(bfp_gemm(qa, qb), expected));
-      EXPECT_TRUE(identical(bfp_gemm_scalar(qa, qb), expected));
+      expect_every_kernel_set(qa, qb, 0, reference_gemm(qa, qb));
     }
   }
 }
@@ -226,9 +234,10 @@ TEST(BfpGemm, Int16KernelAtItsChunkBoundariesAndMantissaLimits) {
   }
 }
 
-// Wide mantissas, where a segment's sum can pass 2^53 and is added up in runs of k, each exact in a
-// double, summed in int64 (20 x 24: runs of 512 once K passes it; 23 x 24: 64; 24 x 24, BFP24: 32),
-// at their largest sums. (These sums' dropped bits sit far from an fp32 tie, so they hold the
+// Wide mantissas, where a segment's sum can pass 2^53, at their largest sums: in the IFMA
+// kernel, where the mantissa offsets and their corrections are then largest too, and in the
+// portable runs of k, each exact in a double, summed in int64 (20 x 24: runs of 512 once K passes
+// it; 23 x 24: 64; 24 x 24, BFP24: 32). (These sums' dropped bits sit far from an fp32 tie, so they hold the
 // kernel's exactness at its limits, not the run length: Bfp24RunsStopAt32Products... does that.)
 TEST(BfpGemm, WideMantissasAtTheirExactRunBoundariesAndLimits) {
   Rng rng(35);
@@ -242,17 +251,18 @@ TEST(BfpGemm, WideMantissasAtTheirExactRunBoundariesAndLimits) {
 }
 
 // The int16 kernel rounds a one-chunk sum in fp32 when both scalings stay in fp32's normal range
-// and in double otherwise: operand exponents around both edges of that range (results near the
-// subnormal range and near overflow), with row and column blocks (scales per output), tiles,
-// M, N, K off the kernel's blocking.
-TEST(BfpGemm, Int16KernelResultScalingAtTheEdgesOfTheFp32Range) {
+// and in double otherwise, the IFMA kernel (m = 16, 24) in fp32 or as the scalar kernel does:
+// operand exponents around both edges of that range (results near the subnormal range and near
+// overflow), with row and column blocks (scales per output), tiles, M, N, K off the kernels'
+// blocking.
+TEST(BfpGemm, ResultScalingAtTheEdgesOfTheFp32Range) {
   Rng rng(33);
   const int cases[][2] = {{-52, -56}, {-52, -54}, {-52, -53}, {-52, -52}, {-52, -50},
                           {60, 55},   {60, 57},   {60, 58},   {60, 59},   {60, 61}};
   for (const auto& top : cases) {
     const Matrix a = random_matrix(13, 100, rng, 6.0, top[0]);
     const Matrix b = random_matrix(100, 37, rng, 6.0, top[1]);
-    for (const int m : {8, 12}) {
+    for (const int m : {8, 12, 16, 24}) {
       for (const BlockPair& pair : block_pairs(m, m)) expect_kernels_match_reference(a, b, pair);
     }
   }
@@ -349,8 +359,9 @@ TEST(BfpGemm, SubnormalResultsOfWideSumsAreRoundedOnce) {
   const BfpMatrix qa = quantize(a, bfp(24), Operand::left);
   const BfpMatrix qb = quantize(b, bfp(24), Operand::right);
   const float expected = std::ldexp(static_cast<float>((1 << 9) + 1), -149);
-  EXPECT_EQ(bfp_gemm(qa, qb)(0, 0), expected);
-  EXPECT_EQ(bfp_gemm_scalar(qa, qb)(0, 0), expected);
+  for (const BfpKernels kernels : {BfpKernels::all, BfpKernels::portable, BfpKernels::scalar}) {
+    EXPECT_EQ(bfp_gemm(qa, qb, 0, kernels)(0, 0), expected) << static_cast<int>(kernels);
+  }
   EXPECT_EQ(reference_gemm(qa, qb)(0, 0), expected);
 }
 
