@@ -494,7 +494,7 @@ class BfpGemm {
         for (int r = 0; r < tile_rows; ++r) {
           const Index i = i0 + r;
           float* out = values.row(i).data();
-          const __m256 row_scale = _mm256_set1_ps(row_scale_fp32[i]);
+          const __m256 row_scale = _mm256_set1_ps(fp32_result ? row_scale_fp32[i] : 1.0f);
           for (int p = 0; p < kIfmaPanels; ++p) {
             const Index j0 = first + p * kIfmaLanes;
             if (j0 >= cols) break;
@@ -827,20 +827,6 @@ void gemm(const ConstMatrixRef& a, const ConstMatrixRef& b, const GemmFormat& fo
 void gemm(const ConstMatrixRef& a, const ConstMatrixRef& b, const GemmFormat& format, Rng& rng,
           Matrix& out) {
   gemm_in_format(a, b, format, &rng, out);
-}
-
-Matrix fp32_gemm(const ConstMatrixRef& a, const ConstMatrixRef& b) {
-  Matrix out;
-  fp32_gemm(a, b, out);
-  return out;
-}
-
-void fp32_gemm(const ConstMatrixRef& a, const ConstMatrixRef& b, Matrix& out) {
-  if (a.cols() != b.rows()) {
-    throw std::invalid_argument(shapes("fp32_gemm", a.rows(), a.cols(), b.rows(), b.cols()));
-  }
-  out.resize(a.rows(), b.cols());
-  out.noalias() = a * b;
 }
 
 Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits) {

@@ -1,10 +1,11 @@
 #pragma once
 // GEMM kernels per number format: C = A * B with A (M x K) the left and B (K x N) the right
 // operand. fp32 is Eigen's float product (its summation order is Eigen's: deterministic for a
-// given build, not a fixed k order). BFP follows the semantics in numerics/bfp.h exactly: integer
-// mantissa products accumulated exactly or in a saturating w-bit accumulator per k segment, each
-// segment scaled by its two shared exponents and rounded once to fp32, segments summed in fp32.
-// No timing or hardware activity is modelled here.
+// given build and machine, not a fixed k order), or the same bits faster (fp32_gemm with
+// transpose flags, which the golden agent uses). BFP follows the semantics in numerics/bfp.h
+// exactly: integer mantissa products accumulated exactly or in a saturating w-bit accumulator per k
+// segment, each segment scaled by its two shared exponents and rounded once to fp32, segments
+// summed in fp32. No timing or hardware activity is modelled here.
 //
 // Fast paths, all bit-identical to the scalar integer kernel (bfp_gemm_scalar), per segment of
 // length L:
@@ -53,6 +54,22 @@ Matrix gemm(const ConstMatrixRef& a, const ConstMatrixRef& b, const GemmFormat& 
 
 // Eigen's single-precision product.
 Matrix fp32_gemm(const ConstMatrixRef& a, const ConstMatrixRef& b);
+
+// op(A)·op(B) with op a transpose where asked (as BLAS's sgemm), bit for bit Eigen's product of
+// the same expressions (a.transpose() * b, ...), faster. The columns of C whose sums Eigen forms
+// in one of two known orders (see Fp32Columns) are computed in that order by AVX-512 kernels that
+// need no packing of A, and Eigen computes the rest. Without AVX-512, and for shapes Eigen takes
+// other paths for, Eigen computes all of it.
+void fp32_gemm(const Matrix& a, bool transpose_a, const Matrix& b, bool transpose_b, Matrix& out);
+
+// How Eigen sums the columns of C (M x N) = A (M x K) · B (K x N) on this machine, from its own
+// blocking sizes: [0, chain) as one FMA chain over k in order; [chain, split) by even and odd k
+// apart over the first 8·floor(K/8) k, then the two added and the rest chained on (C's last
+// M mod 4 rows: one chain); the rest otherwise. All zero where fp32_gemm leaves it all to Eigen.
+struct Fp32Columns {
+  Index chain = 0, split = 0;
+};
+Fp32Columns eigen_fp32_columns(Index m, Index k, Index n);
 
 // BFP product of quantized operands; accumulator_bits: 0 (exact) or in [2, 64].
 Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits = 0);

@@ -82,6 +82,17 @@ struct Kernels<float> {
   }
 
  private:
+  // An operand is a matrix or the transpose of one (backward: Wᵀ; gradient: xᵀ).
+  template <class X>
+  static constexpr bool is_transpose = !std::is_same_v<X, Mat<float>>;
+  template <class X>
+  static const Mat<float>& stored(const X& x) {
+    if constexpr (is_transpose<X>) {
+      return x.nestedExpression();
+    } else {
+      return x;
+    }
+  }
   template <class X>
   static const Mat<float>& plain(const X& x, Mat<float>& scratch) {
     if constexpr (std::is_same_v<X, Mat<float>>) {
@@ -97,7 +108,7 @@ struct Kernels<float> {
            const Extent& extent = {}) const {
     auto compute = [&] {
       if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
-        out.noalias() = a * b;
+        numerics::fp32_gemm(stored(a), is_transpose<A>, stored(b), is_transpose<B>, out);
         return;
       }
       // A transposed operand is copied into this thread's scratch (binding it to gemm's Ref

@@ -7,7 +7,6 @@
 #include <sys/wait.h>
 
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -175,22 +174,24 @@ TEST(SweepSlurm, ATaskStoppedBySigtermResumesBitForBit) {
   const fs::path file = sweep_file(root, "requeue", "variants: [bfp12]\nseeds: [5]", steps);
   const fs::path bin = fake_slurm(root);
   int code = 0;
-  const auto t0 = std::chrono::steady_clock::now();
   output(td3sim_on(bin) + "sweep " + file.string() + " --out " + (root / "local").string() +
              " 2>/dev/null",
          &code);
   ASSERT_EQ(code, 0);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   output(td3sim_on(bin) + "sweep " + file.string() + " --backend slurm", &code);
   ASSERT_EQ(code, 0);
   const fs::path batch = root / "runs" / "slurm" / "sweep-1.sbatch";
   const std::string task = "SLURM_ARRAY_JOB_ID=4242 SLURM_ARRAY_TASK_ID=0 ";
-  // Slurm signals the batch shell, which the script replaced with td3sim (exec).
-  EXPECT_EQ(shell("timeout -s TERM " + std::to_string(seconds / 2) + " env " + task + "bash " +
-                  batch.string() + " >/dev/null 2>&1"),
-            124);
   const fs::path run = root / "runs" / "hopper" / "bfp12" / "seed5";
+  // Slurm signals the batch shell, which the script replaced with td3sim (exec): here once the
+  // run's first training episode is in its metrics (not at a fixed time, which a busy machine
+  // can make too early or too late), and the task exits 130 with a checkpoint.
+  const fs::path metrics = run / "metrics.csv";
+  EXPECT_EQ(shell("env " + task + "bash " + batch.string() + " >/dev/null 2>&1 & task=$!; " +
+                  "for i in $(seq 6000); do [ \"$(grep -c . " + metrics.string() +
+                  " 2>/dev/null)\" -ge 2 ] && break; sleep 0.01; done; kill -TERM $task; " +
+                  "wait $task"),
+            130);
   const auto state =
       nlohmann::json::parse(cli::read(run / "checkpoint" / "manifest.json"))["state"];
   ASSERT_GT(state["step"].get<int>(), 0);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -10,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "numerics/bfp_test_util.h"
 
@@ -237,8 +239,9 @@ TEST(BfpGemm, Int16KernelAtItsChunkBoundariesAndMantissaLimits) {
 // Wide mantissas, where a segment's sum can pass 2^53, at their largest sums: in the IFMA
 // kernel, where the mantissa offsets and their corrections are then largest too, and in the
 // portable runs of k, each exact in a double, summed in int64 (20 x 24: runs of 512 once K passes
-// it; 23 x 24: 64; 24 x 24, BFP24: 32). (These sums' dropped bits sit far from an fp32 tie, so they hold the
-// kernel's exactness at its limits, not the run length: Bfp24RunsStopAt32Products... does that.)
+// it; 23 x 24: 64; 24 x 24, BFP24: 32). (These sums' dropped bits sit far from an fp32 tie, so they
+// hold the kernel's exactness at its limits, not the run length: Bfp24RunsStopAt32Products... does
+// that.)
 TEST(BfpGemm, WideMantissasAtTheirExactRunBoundariesAndLimits) {
   Rng rng(35);
   const int mantissas[][2] = {{20, 24}, {23, 24}, {24, 24}};
@@ -488,6 +491,82 @@ TEST(Gemm, DispatchesOnTheFormat) {
   const BfpMatrix qb = quantize(b, stochastic, Operand::right, second);
   EXPECT_TRUE(identical(gemm(a, b, same_format(stochastic), first), bfp_gemm(qa, qb)));
 }
+
+// fp32_gemm with transpose flags against Eigen's product of the same expressions, bit for bit,
+// for all four transpose cases.
+void expect_fp32_gemm_is_eigens(const Matrix& a, const Matrix& b) {
+  const Index m = a.rows(), k = a.cols(), n = b.cols();
+  const Fp32Columns columns = eigen_fp32_columns(m, k, n);
+  SCOPED_TRACE(std::to_string(m) + "x" + std::to_string(k) + "x" + std::to_string(n) +
+               ", kernel columns: chains " + std::to_string(columns.chain) + ", split to " +
+               std::to_string(columns.split));
+  const Matrix at = a.transpose(), bt = b.transpose();
+  Matrix eigen(m, n), ours;
+  eigen.noalias() = a * b;
+  fp32_gemm(a, false, b, false, ours);
+  EXPECT_TRUE(identical(ours, eigen));
+  eigen.noalias() = at.transpose() * b;
+  fp32_gemm(at, true, b, false, ours);
+  EXPECT_TRUE(identical(ours, eigen)) << "A transposed";
+  eigen.noalias() = a * bt.transpose();
+  fp32_gemm(a, false, bt, true, ours);
+  EXPECT_TRUE(identical(ours, eigen)) << "B transposed";
+  eigen.noalias() = at.transpose() * bt.transpose();
+  fp32_gemm(at, true, bt, true, ours);
+  EXPECT_TRUE(identical(ours, eigen)) << "both transposed";
+}
+
+// The golden agent's three GEMMs of every layer, for the robots' input and output sizes, hidden
+// 256 and the TS/HS 300-wide layers, batch 256 (forward: B x in x out; backward: B x out x in;
+// gradient: in x B x out); a batch of one (the policy's decision); and random shapes, small ones
+// included (Eigen's coefficient-wise and matrix-vector paths).
+TEST(Fp32Gemm, BitIdenticalToEigensProductAtTrainingShapes) {
+  Rng rng(36);
+  std::vector<std::array<Index, 3>> shapes;
+  for (const Index in : {4, 11, 14, 17, 23, 27, 35, 111, 119, 256, 300}) {
+    for (const Index out : {1, 3, 6, 8, 256, 300}) {
+      shapes.push_back({256, in, out});
+      shapes.push_back({256, out, in});
+      shapes.push_back({in, 256, out});
+    }
+    shapes.push_back({1, in, 256});
+  }
+  for (const auto& [m, k, n] : shapes) {
+    expect_fp32_gemm_is_eigens(random_matrix(m, k, rng), random_matrix(k, n, rng));
+  }
+}
+
+TEST(Fp32Gemm, BitIdenticalToEigensProductAtRandomShapes) {
+  Rng rng(37);
+  for (int trial = 0; trial < 60; ++trial) {
+    const Index m = 1 + rng.next_u64() % 130, k = 1 + rng.next_u64() % 330,
+                n = 1 + rng.next_u64() % 330;
+    expect_fp32_gemm_is_eigens(random_matrix(m, k, rng), random_matrix(k, n, rng));
+  }
+}
+
+// Products that round to -0 (tiny negative terms): Eigen adds every chain to the zeroed result,
+// which makes them +0, and so must the kernel.
+TEST(Fp32Gemm, NegativeZeroSumsBecomePositiveZeroAsInEigen) {
+  Matrix a = Matrix::Constant(16, 8, -1e-30f), b = Matrix::Constant(8, 96, 1e-30f);
+  expect_fp32_gemm_is_eigens(a, b);
+  Matrix c;
+  fp32_gemm(a, false, b, false, c);
+  EXPECT_FALSE(std::signbit(c(0, 0)));
+  EXPECT_THROW(fp32_gemm(a, false, a, false, c), std::invalid_argument);
+}
+
+#if defined(__AVX512F__) && defined(__FMA__)
+// On this build the kernels take part: they compute all columns of the training products
+// 256 x 256 x 256 and 256 x 256 x 300, some of them split.
+TEST(Fp32Gemm, TheKernelsComputeTheTrainingProducts) {
+  for (const Index n : {256, 300}) {
+    const Fp32Columns columns = eigen_fp32_columns(256, 256, n);
+    EXPECT_GE(columns.chain, n - 31) << n;
+    EXPECT_EQ(columns.split, n) << n;
+  }
+}
+#endif
 
 // A sanity bound on the numbers: with entries in the top four binades of their block, each BFP24
 // input errs by at most 2^-20 relative, each product by about 2^-19, and the sum is rounded once:
