@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # td3sim's golden agent against the PyTorch peer: full TD3 training iterations per second at
-# batch 256 for the Hopper (11/3) and Ant (111/8) dimensions, and the two target ratios
-#   fp32 / torch           >= 1.5   (td3sim fp32 over PyTorch at its best thread count)
-#   BFP12-TS1 / fp32 time  <= 1.5   (TD3lite's cost over TD3-ori's)
+# batch 256 for the Hopper (11/3) and Ant (111/8) dimensions, each as a share of the core's fp32
+# FMA peak (measured in the same run), and the target ratios, at one thread each:
+#   fp32 / torch           >= 1.6   (td3sim fp32 over PyTorch)
+#   BFP12-TS1 / fp32 time  <= 1.0   (TD3lite's cost over TD3-ori's)
+#   BFP24 / fp32 time      <= 1.5
 # Builds nothing: expects build/release/bench/td3_bench
 #   (cmake --preset release && cmake --build --preset release --target td3_bench)
 # and Debian's python3-torch with OpenBLAS (tools/setup.sh --bench). Run from anywhere:
@@ -74,20 +76,28 @@ echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
 import glob, json, re, sys
 
 tmp, rounds = sys.argv[1], int(sys.argv[2])
-sim = {}  # (obs, act, lite) -> [wall it/s, counter it/s, threads], best over rounds and threads
+sim = {}  # (obs, act, variant) -> [wall it/s, counter it/s, threads, GFLOP/s], best over rounds
+peak = 0.0  # the core's fp32 FMA peak, GFLOP/s, best over rounds
 for path in sorted(glob.glob(f"{tmp}/bench.*.json")):
     for b in json.load(open(path))["benchmarks"]:
-        m = re.search(r"obs:(\d+)/act:(\d+)/td3lite:(\d)(?:/threads:(\d))?", b["name"])
-        if not m or b.get("run_type") != "iteration":
+        if b.get("run_type") != "iteration":
+            continue
+        if b["name"].startswith("BM_CoreFmaPeak"):
+            peak = max(peak, b["GFLOP/s"])
+            continue
+        m = re.search(r"obs:(\d+)/act:(\d+)/variant:(\d)/threads:(\d)", b["name"])
+        if not m:
             continue
         key = tuple(int(g) for g in m.groups()[:3])
-        threads = int(m.group(4) or 1)
+        threads = int(m.group(4))
         scale = {"ns": 1e9, "us": 1e6, "ms": 1e3, "s": 1.0}[b["time_unit"]]
         wall = scale / b["real_time"]
-        best = sim.setdefault(key, [0.0, 0.0, 1])
+        best = sim.setdefault(key, [0.0, 0.0, 1, 0.0])
         if wall > best[0]:
             best[0], best[2] = wall, threads
-        best[1] = max(best[1], b["iterations/s"])
+        if threads == 1:
+            best[1] = max(best[1], b["iterations/s"])
+            best[3] = max(best[3], b["GFLOP/s"])
 peer, blas = {}, set()  # (obs, act) -> {threads: [wall it/s, CPU it/s]}, best over rounds
 for line in open(f"{tmp}/peer.txt"):
     f = dict(kv.split("=", 1) for kv in line.split()[1:])
@@ -100,28 +110,34 @@ for line in open(f"{tmp}/peer.txt"):
              f"omp_wait={f.get('omp_wait')}")
 
 print(f"peer BLAS: {', '.join(sorted(blas))}")
-print(f"best of {rounds} round(s); it/s wall-clock [per CPU second: td3sim's counter, the peer's"
-      " process time over all its threads]; ratios wall-clock [per CPU second, against the"
-      " 1-thread peer]")
-hdr = ("shape", "td3sim fp32", "td3sim BFP12-TS1", "torch (best threads)", "torch per threads",
-       "fp32/torch", "BFP12/fp32 time")
+print(f"core fp32 FMA peak (BM_CoreFmaPeak): {peak:.1f} GFLOP/s")
+print(f"best of {rounds} round(s). Each cell: it/s wall-clock at the best thread count (which), "
+      "[it/s per CPU second at 1 thread: td3sim's counter, the peer's process time], "
+      "{the 1-thread iteration's GEMM GFLOP/s per CPU second as a % of the core's peak}. "
+      "Ratios: per CPU second at 1 thread each")
+hdr = ("shape", "td3sim fp32", "td3sim BFP12-TS1", "td3sim BFP24", "torch (best threads)",
+       "torch per threads", "fp32/torch (>= 1.6)", "BFP12-TS1/fp32 time (<= 1.0)",
+       "BFP24/fp32 time (<= 1.5)")
 rows = []
 for (obs, act), name in (((11, 3), "Hopper 11/3"), ((111, 8), "Ant 111/8")):
-    fp32, lite = sim.get((obs, act, 0)), sim.get((obs, act, 1))
+    cells = [sim.get((obs, act, v)) for v in (0, 1, 2)]
     d = peer.get((obs, act), {})
-    if not fp32 or not lite or not d:
-        rows.append((name, "missing", "", "", "", "", ""))
+    if not all(cells) or 1 not in d:
+        rows.append((name, "missing") + ("",) * (len(hdr) - 2))
         continue
+    fp32, lite, bfp24 = cells
     bt = max(d, key=lambda t: d[t][0])
-    rows.append((name, f"{fp32[0]:.1f} [{fp32[1]:.1f}] ({fp32[2]} thr)",
-                 f"{lite[0]:.1f} [{lite[1]:.1f}] ({lite[2]} thr)",
-                 f"{d[bt][0]:.1f} [{d[bt][1]:.1f}] ({bt} thr)",
+
+    def cell(c):
+        share = f" {{{100 * c[3] / peak:.0f}%}}" if peak else ""
+        return f"{c[0]:.1f} ({c[2]} thr) [{c[1]:.1f}]{share}"
+
+    rows.append((name, cell(fp32), cell(lite), cell(bfp24),
+                 f"{d[bt][0]:.1f} ({bt} thr) [{d[1][1]:.1f}]",
                  " ".join(f"{t}:{d[t][0]:.1f}" for t in sorted(d)),
-                 f"{fp32[0] / d[bt][0]:.2f} [{fp32[1] / d[1][1]:.2f}]" if 1 in d
-                 else f"{fp32[0] / d[bt][0]:.2f}",
-                 f"{fp32[0] / lite[0]:.2f} [{fp32[1] / lite[1]:.2f}]"))
+                 f"{fp32[1] / d[1][1]:.2f}", f"{fp32[1] / lite[1]:.2f}",
+                 f"{fp32[1] / bfp24[1]:.2f}"))
 widths = [max(len(r[i]) for r in rows + [hdr]) for i in range(len(hdr))]
 for r in [hdr, tuple("-" * w for w in widths)] + rows:
     print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
-print("targets: fp32/torch >= 1.5; BFP12/fp32 time <= 1.5")
 EOF

@@ -1,8 +1,8 @@
 // GEMM and quantization times of the numerics layer at the training loop's shapes (Google
-// Benchmark): Eigen's fp32 product, the whole BFP12 and BFP24 GEMMs (both operands quantized,
-// nearest even, whole-matrix blocks, exact accumulator: TD3lite's and BFP24's configuration), the
-// BFP12 and BFP24 products of already quantized operands, and the quantization of one operand
-// alone. Arguments: M, K, N.
+// Benchmark): the fp32 product and Eigen's (same bits); the whole BFP12 and BFP24 GEMMs (both
+// operands quantized, nearest even, whole-matrix blocks, exact accumulator: TD3lite's and BFP24's
+// configuration); the BFP12 and BFP24 products of already quantized operands, BFP24's also by
+// the portable kernels; and the quantization of one operand alone. Arguments: M, K, N.
 //   numerics_bench --benchmark_filter=/256/256/256
 #include <benchmark/benchmark.h>
 
@@ -48,7 +48,17 @@ struct Shapes {
         b(operand(state.range(1), state.range(2), 2)) {}
 };
 
+// The golden agent's fp32 product (kernels for the columns Eigen sums in known orders) against
+// Eigen's own product, whose bits it gives.
 void BM_Fp32Gemm(benchmark::State& state) {
+  Shapes s(state);
+  for (auto _ : state) {
+    td3sim::numerics::fp32_gemm(s.a, false, s.b, false, s.out);
+    benchmark::DoNotOptimize(s.out.data());
+  }
+}
+
+void BM_Fp32GemmEigen(benchmark::State& state) {
   Shapes s(state);
   for (auto _ : state) {
     td3sim::numerics::fp32_gemm(s.a, s.b, s.out);
@@ -66,6 +76,8 @@ void BM_BfpGemm(benchmark::State& state) {
   }
 }
 
+// The product of quantized operands by this build's kernels, and by the portable ones alone
+// (what a CPU without AVX-512 runs; BFP24: runs of 32 k in double, summed in int64).
 template <int kMantissaBits>
 void BM_BfpProductOnly(benchmark::State& state) {
   Shapes s(state);
@@ -73,6 +85,17 @@ void BM_BfpProductOnly(benchmark::State& state) {
   const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp(kMantissaBits), Operand::right);
   for (auto _ : state) {
     td3sim::numerics::bfp_gemm(qa, qb, 0, s.out);
+    benchmark::DoNotOptimize(s.out.data());
+  }
+}
+
+template <int kMantissaBits>
+void BM_BfpProductPortable(benchmark::State& state) {
+  Shapes s(state);
+  const BfpMatrix qa = td3sim::numerics::quantize(s.a, bfp(kMantissaBits), Operand::left);
+  const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp(kMantissaBits), Operand::right);
+  for (auto _ : state) {
+    s.out = td3sim::numerics::bfp_gemm(qa, qb, 0, td3sim::numerics::BfpKernels::portable);
     benchmark::DoNotOptimize(s.out.data());
   }
 }
@@ -105,10 +128,12 @@ void training_shapes(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_Fp32Gemm)->Apply(training_shapes);
+BENCHMARK(BM_Fp32GemmEigen)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 12)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 24)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpProductOnly, 12)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpProductOnly, 24)->Apply(training_shapes);
+BENCHMARK_TEMPLATE(BM_BfpProductPortable, 24)->Apply(training_shapes);
 BENCHMARK(BM_Bfp12QuantizeOnly)->Apply(training_shapes);
 
 }  // namespace

@@ -95,11 +95,11 @@ struct Kernels<float> {
   }
   template <class X>
   static const Mat<float>& plain(const X& x, Mat<float>& scratch) {
-    if constexpr (std::is_same_v<X, Mat<float>>) {
-      return x;
-    } else {
-      scratch = x;
+    if constexpr (is_transpose<X>) {
+      numerics::transpose(x.nestedExpression(), scratch);
       return scratch;
+    } else {
+      return x;
     }
   }
 
@@ -111,8 +111,8 @@ struct Kernels<float> {
         numerics::fp32_gemm(stored(a), is_transpose<A>, stored(b), is_transpose<B>, out);
         return;
       }
-      // A transposed operand is copied into this thread's scratch (binding it to gemm's Ref
-      // would allocate a fresh temporary, and page-fault it, on every call).
+      // A transposed operand is transposed into this thread's scratch (binding the expression
+      // to gemm's Ref would allocate a fresh temporary, and page-fault it, on every call).
       thread_local Mat<float> a_scratch, b_scratch;
       const Mat<float>& pa = plain(a, a_scratch);
       const Mat<float>& pb = plain(b, b_scratch);

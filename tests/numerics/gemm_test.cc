@@ -568,6 +568,20 @@ TEST(Fp32Gemm, TheKernelsComputeTheTrainingProducts) {
 }
 #endif
 
+// The blocked transpose the agent uses for BFP operands (xᵀ, Wᵀ) against Eigen's, at sizes on
+// and off its 8 x 8 blocks, and into a reused output of another shape.
+TEST(Transpose, EqualsEigensTranspose) {
+  Rng rng(38);
+  Matrix out(3, 5);
+  const Index shapes[][2] = {{1, 1}, {7, 9}, {8, 8}, {9, 7}, {17, 300}, {256, 256}, {300, 11}};
+  for (const auto& shape : shapes) {
+    const Matrix x = random_matrix(shape[0], shape[1], rng);
+    transpose(x, out);
+    const Matrix expected = x.transpose();
+    EXPECT_TRUE(identical(out, expected)) << shape[0] << "x" << shape[1];
+  }
+}
+
 // A sanity bound on the numbers: with entries in the top four binades of their block, each BFP24
 // input errs by at most 2^-20 relative, each product by about 2^-19, and the sum is rounded once:
 // |C - A*B| <= (2^-19 + 2^-24) * sum_k |a_ik b_kj| (plus terms of order 2^-40).
