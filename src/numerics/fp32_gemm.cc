@@ -46,7 +46,7 @@ Fp32Columns eigen_fp32_columns(Index m, Index k, Index n) {
   if (EigenTraits::mr < 3 * packet || EigenTraits::nr != 4) return {};  // another tiling
   Fp32Columns columns;
   for (Index begin = 0; begin < n; begin += mc) {
-    if (columns.split != begin) return {};  // an earlier block ended in other tiles
+    if (columns.chain != begin) return {};  // an earlier block ended in other tiles
     const Index width = std::min(mc, n - begin);
     const Index three = width / (3 * packet) * (3 * packet);
     const Index two = three + (width - three) / (2 * packet) * (2 * packet);
@@ -294,7 +294,7 @@ void fp32_gemm(const Matrix& a, bool transpose_a, const Matrix& b, bool transpos
   out.resize(m, n);
   Fp32Columns columns;
 #ifdef TD3SIM_FP32_CHAIN_KERNEL
-  columns = eigen_fp32_columns(m, k, n);
+  if (EigenTraits::LhsProgress == kPacket) columns = eigen_fp32_columns(m, k, n);
 #endif
   const Index ours = columns.split;
   if (ours == 0) {

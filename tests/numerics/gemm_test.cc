@@ -545,6 +545,17 @@ TEST(Fp32Gemm, BitIdenticalToEigensProductAtRandomShapes) {
   }
 }
 
+// Sizes past Eigen's cache blocks: a depth it splits, and C's columns in several blocks of mc,
+// where only a prefix of whole chain blocks is the kernels' (or none of it).
+TEST(Fp32Gemm, BitIdenticalToEigensProductPastEigensBlocks) {
+  Rng rng(39);
+  const Index shapes[][3] = {{64, 1200, 64}, {40, 300, 2000}, {300, 700, 900}, {9, 2500, 77}};
+  for (const auto& shape : shapes) {
+    expect_fp32_gemm_is_eigens(random_matrix(shape[0], shape[1], rng),
+                               random_matrix(shape[1], shape[2], rng));
+  }
+}
+
 // Products that round to -0 (tiny negative terms): Eigen adds every chain to the zeroed result,
 // which makes them +0, and so must the kernel.
 TEST(Fp32Gemm, NegativeZeroSumsBecomePositiveZeroAsInEigen) {
