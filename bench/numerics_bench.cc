@@ -76,26 +76,15 @@ void BM_BfpGemm(benchmark::State& state) {
   }
 }
 
-// The product of quantized operands by this build's kernels, and by the portable ones alone
-// (what a CPU without AVX-512 runs; BFP24: runs of 32 k in double, summed in int64).
-template <int kMantissaBits>
-void BM_BfpProductOnly(benchmark::State& state) {
+// The product of quantized operands by a kernel set: this build's (all), or the portable ones
+// alone (what a CPU without AVX-512 runs; BFP24: runs of 32 k in double, summed in int64).
+template <int kMantissaBits, td3sim::numerics::BfpKernels kKernels>
+void BM_BfpProduct(benchmark::State& state) {
   Shapes s(state);
   const BfpMatrix qa = td3sim::numerics::quantize(s.a, bfp(kMantissaBits), Operand::left);
   const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp(kMantissaBits), Operand::right);
   for (auto _ : state) {
-    td3sim::numerics::bfp_gemm(qa, qb, 0, s.out);
-    benchmark::DoNotOptimize(s.out.data());
-  }
-}
-
-template <int kMantissaBits>
-void BM_BfpProductPortable(benchmark::State& state) {
-  Shapes s(state);
-  const BfpMatrix qa = td3sim::numerics::quantize(s.a, bfp(kMantissaBits), Operand::left);
-  const BfpMatrix qb = td3sim::numerics::quantize(s.b, bfp(kMantissaBits), Operand::right);
-  for (auto _ : state) {
-    s.out = td3sim::numerics::bfp_gemm(qa, qb, 0, td3sim::numerics::BfpKernels::portable);
+    td3sim::numerics::bfp_gemm(qa, qb, 0, kKernels, s.out);
     benchmark::DoNotOptimize(s.out.data());
   }
 }
@@ -131,9 +120,10 @@ BENCHMARK(BM_Fp32Gemm)->Apply(training_shapes);
 BENCHMARK(BM_Fp32GemmEigen)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 12)->Apply(training_shapes);
 BENCHMARK_TEMPLATE(BM_BfpGemm, 24)->Apply(training_shapes);
-BENCHMARK_TEMPLATE(BM_BfpProductOnly, 12)->Apply(training_shapes);
-BENCHMARK_TEMPLATE(BM_BfpProductOnly, 24)->Apply(training_shapes);
-BENCHMARK_TEMPLATE(BM_BfpProductPortable, 24)->Apply(training_shapes);
+using td3sim::numerics::BfpKernels;
+BENCHMARK_TEMPLATE(BM_BfpProduct, 12, BfpKernels::all)->Apply(training_shapes);
+BENCHMARK_TEMPLATE(BM_BfpProduct, 24, BfpKernels::all)->Apply(training_shapes);
+BENCHMARK_TEMPLATE(BM_BfpProduct, 24, BfpKernels::portable)->Apply(training_shapes);
 BENCHMARK(BM_Bfp12QuantizeOnly)->Apply(training_shapes);
 
 }  // namespace

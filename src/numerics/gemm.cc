@@ -839,9 +839,14 @@ void bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, Matr
   BfpGemm(a, b, accumulator_bits, BfpKernels::all).run(out);
 }
 
+void bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels,
+              Matrix& out) {
+  BfpGemm(a, b, accumulator_bits, kernels).run(out);
+}
+
 Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels) {
   Matrix out;
-  BfpGemm(a, b, accumulator_bits, kernels).run(out);
+  bfp_gemm(a, b, accumulator_bits, kernels, out);
   return out;
 }
 

@@ -82,6 +82,8 @@ enum class BfpKernels {
   scalar,    // the scalar integer kernel alone
 };
 Matrix bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels);
+void bfp_gemm(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits, BfpKernels kernels,
+              Matrix& out);
 
 // The same result by the scalar integer kernel alone (for tests and benchmarks).
 Matrix bfp_gemm_scalar(const BfpMatrix& a, const BfpMatrix& b, int accumulator_bits = 0);
