@@ -98,7 +98,11 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
       "the same robot, with the two arms resampled independently. Verdict on the paper's "
       "change: *agrees* when the interval lies wholly on the paper's side of zero, "
       "*contradicts* when wholly on the other, *inconclusive* when it holds zero or an arm has "
-      "fewer than 2 seeds. \"paper in CI\": whether the paper's change lies in the interval.\n\n"
+      "fewer than " +
+      std::to_string(stats::kMinSeeds) +
+      " seeds (below that a percentile-bootstrap interval covers far less than 95%: about 60% "
+      "at 2 seeds for normal values, 85% at 5; an arm with fewer shows its mean alone). "
+      "\"paper in CI\": whether the paper's change lies in the interval.\n\n"
       "| env | variant | seeds | learning perf. [95% CI] | final perf. [95% CI] "
       "| change [95% CI] | paper | paper in CI | verdict |\n"
       "|---|---|---:|---|---|---|---:|---|---|\n";

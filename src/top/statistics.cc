@@ -55,7 +55,7 @@ double change_pct(double v, double base) {
 }
 
 Interval bootstrap_mean(const std::vector<double>& x, uint64_t seed, int resamples) {
-  if (x.size() < 2) return kUnknown;
+  if (x.size() < kMinSeeds) return kUnknown;
   numerics::Rng rng(seed);
   std::vector<double> means(static_cast<size_t>(resamples));
   for (double& m : means) m = resampled_mean(x, rng);
@@ -65,7 +65,7 @@ Interval bootstrap_mean(const std::vector<double>& x, uint64_t seed, int resampl
 Interval bootstrap_change(const std::vector<Arms>& arms, uint64_t seed, int resamples) {
   if (arms.empty()) return kUnknown;
   for (const Arms& a : arms) {
-    if (a.variant.size() < 2 || a.base.size() < 2) return kUnknown;
+    if (a.variant.size() < kMinSeeds || a.base.size() < kMinSeeds) return kUnknown;
   }
   numerics::Rng rng(seed);
   std::vector<double> changes(static_cast<size_t>(resamples));

@@ -4,6 +4,7 @@
 // verdict of such an interval against the paper's change. Seeded and deterministic: the same
 // values and seed give the same interval, on every machine.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -12,8 +13,15 @@ namespace td3sim::stats {
 
 constexpr int kResamples = 10000;
 
+// The fewest seeds in an arm that get an interval. The percentile bootstrap of a mean of n
+// values is about mean ± 1.96·s·sqrt((n−1)/n)/sqrt(n), so for normal values it covers the true
+// mean with probability P(|t(n−1)| ≤ 1.96·sqrt((n−1)/n)): 60% at n = 2, 75% at 3, 81% at 4,
+// 85% at 5, 90% at 10, for a nominal 95%. Below 5 an interval would claim far more than it
+// holds, so the cell shows its mean alone and its verdict is inconclusive.
+constexpr size_t kMinSeeds = 5;
+
 struct Interval {
-  double low, high;  // NaN when there are too few values (fewer than 2 in an arm)
+  double low, high;  // NaN when an arm has fewer than kMinSeeds values
   bool known() const;
   bool contains(double v) const;
 };

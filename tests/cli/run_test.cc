@@ -211,12 +211,12 @@ TEST(Report, TablesFromRunsBesideThePaper) {
     std::ofstream(dir / "eval.csv") << "step,mean_return,std_return\n0,1000,0\n100,70,0\n"
                                        "200,80,0\n300,90,0\n400,100,0\n500,110,0\n";
   };
-  fake_run("td3_ori", 0, 100);
-  fake_run("td3_ori", 1, 200);
+  const double ori[] = {100, 200, 100, 200, 150};  // mean 150, sample std 50
+  for (int seed = 0; seed < 5; ++seed) fake_run("td3_ori", seed, ori[seed]);
   fake_run("bfp12", 0, 120);
   ASSERT_EQ(run("report " + runs.string() + " --out " + out.string()), 0);
   const std::string t2 = read(out / "table2.md");
-  EXPECT_NE(t2.find("| hopper | td3sim | 150.0 ± 70.7 (2) | 120.0 ± 0.0 (1) (-20.0%) | – |"),
+  EXPECT_NE(t2.find("| hopper | td3sim | 150.0 ± 50.0 (5) | 120.0 ± 0.0 (1) (-20.0%) | – |"),
             std::string::npos)
       << t2;
   EXPECT_NE(read(out / "table1.csv").find("table1,hopper,bfp12,td3sim,1,300,120,0,-20"),
@@ -227,26 +227,26 @@ TEST(Report, TablesFromRunsBesideThePaper) {
                     "-44.9% |"),
             std::string::npos)
       << t2;
-  // The statistics: with one BFP12 seed no interval and no verdict; with a second, BFP12's
-  // resampled means are 120, 125 or 130, and the change's interval holds zero.
+  // The statistics: with fewer than stats::kMinSeeds BFP12 seeds, no interval and no verdict.
   EXPECT_NE(t2.find("| hopper | bfp12 | 1 | 120.0 [–] | 90.0 [–] | -20.0% [–] | -19.0% | – | "
                     "inconclusive |"),
             std::string::npos)
       << t2;
-  fake_run("bfp12", 1, 130);
+  // With five BFP12 seeds at 60: every resampled change lies in [-70%, -40%] (a resampled
+  // TD3-ori mean lies in [100, 200]), wholly on the paper's side of zero but away from its -19%.
+  for (int seed = 0; seed < 5; ++seed) fake_run("bfp12", seed, 60);
   ASSERT_EQ(run("report " + runs.string() + " --out " + out.string()), 0);
   const std::string stats2 = read(out / "table2.md");
-  EXPECT_NE(stats2.find("| hopper | td3_ori | 2 | 150.0 [100.0, 200.0] | 90.0 [90.0, 90.0] | |"),
+  EXPECT_NE(stats2.find("| hopper | td3_ori | 5 | 150.0 ["), std::string::npos) << stats2;
+  EXPECT_NE(stats2.find("| hopper | bfp12 | 5 | 60.0 [60.0, 60.0] | 90.0 [90.0, 90.0] | -60.0% ["),
             std::string::npos)
       << stats2;
-  EXPECT_NE(stats2.find("| hopper | bfp12 | 2 | 125.0 [120.0, 130.0] |"), std::string::npos)
-      << stats2;
-  EXPECT_NE(stats2.find("-16.7% [-40.0, +30.0] | -19.0% | yes | inconclusive |"), std::string::npos)
-      << stats2;
-  EXPECT_NE(read(out / "table2_stats.csv")
-                .find("table2,average,bfp12,1,,,,,,,-16.6667,-40,30,-19.005,yes,inconclusive"),
-            std::string::npos)
-      << read(out / "table2_stats.csv");
+  EXPECT_NE(stats2.find("] | -19.0% | no | agrees |"), std::string::npos) << stats2;
+  const std::string stats_csv = read(out / "table2_stats.csv");
+  const size_t average = stats_csv.find("table2,average,bfp12,1,,,,,,,-60,");
+  ASSERT_NE(average, std::string::npos) << stats_csv;
+  EXPECT_EQ(stats_csv.find(",-19.005,no,agrees\n", average) + 18, stats_csv.find('\n', average))
+      << stats_csv;
   EXPECT_EQ(run("report /nonexistent/runs"), 2);
   // Tables III and IV come with every report: the five U50 designs through the model, one CSV
   // row per cell (docs/calibration.md and its test hold the values).

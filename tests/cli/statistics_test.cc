@@ -55,13 +55,19 @@ TEST(Statistics, BootstrapIsDeterministicAndExactOnSmallCases) {
   EXPECT_EQ(a.low, b.low);
   EXPECT_EQ(a.high, b.high);
   EXPECT_TRUE(a.low != c.low || a.high != c.high) << "the seed draws the resamples";
-  const Interval constant = bootstrap_mean({2.5, 2.5, 2.5}, 1);
+  const Interval constant = bootstrap_mean({2.5, 2.5, 2.5, 2.5, 2.5}, 1);
   EXPECT_EQ(constant.low, 2.5);
   EXPECT_EQ(constant.high, 2.5);
-  // Two values: the resampled means are 120, 125 and 130 with probabilities 1/4, 1/2, 1/4.
-  const Interval two = bootstrap_mean({120.0, 130.0}, 7);
-  EXPECT_EQ(two.low, 120.0);
-  EXPECT_EQ(two.high, 130.0);
+  // {0, 0, 0, 0, 10}: a resample's mean is 2 per draw of the 10. No 10 at all has probability
+  // 0.8^5 = 33% (> 2.5%), so the low end is 0; three or more 10s have 5.8% and four or more 0.67%,
+  // so the 97.5th percentile is 6.
+  const Interval skewed = bootstrap_mean({0.0, 0.0, 0.0, 0.0, 10.0}, 7);
+  EXPECT_EQ(skewed.low, 0.0);
+  EXPECT_EQ(skewed.high, 6.0);
+  static_assert(kMinSeeds == 5);
+  EXPECT_FALSE(bootstrap_mean({1.0, 2.0, 3.0, 4.0}, 1).known())
+      << "four seeds: a percentile interval would cover about 81%, not 95%";
+  EXPECT_FALSE(bootstrap_mean({120.0, 130.0}, 7).known());
   EXPECT_FALSE(bootstrap_mean({1.0}, 1).known()) << "one seed has no interval";
   EXPECT_FALSE(bootstrap_mean({}, 1).known());
 }
@@ -96,8 +102,12 @@ TEST(Statistics, ChangeIntervalsAndVerdicts) {
   EXPECT_TRUE(average.contains(expected)) << average.low << " " << average.high;
   EXPECT_GT(average.high - average.low, down.high - down.low) << "carries the wider robot";
 
-  EXPECT_FALSE(bootstrap_change({Arms{{1.0}, {1.0, 2.0}}}, 1).known()) << "one seed";
-  EXPECT_EQ(verdict(bootstrap_change({Arms{{1.0}, {1.0, 2.0}}}, 1), -20), Verdict::kInconclusive);
+  // An arm with fewer than kMinSeeds seeds has no interval, and no verdict, however far apart
+  // the arms lie: 2 seeds at 50 against 10 at 100.
+  const Arms few{{50.0, 50.5}, normal_sample(10, 100, 2, 8)};
+  EXPECT_FALSE(bootstrap_change({few}, 1).known());
+  EXPECT_EQ(verdict(bootstrap_change({few}, 1), -20), Verdict::kInconclusive);
+  EXPECT_FALSE(bootstrap_change({separated, few}, 1).known()) << "every robot needs both arms";
 }
 
 }  // namespace
