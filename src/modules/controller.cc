@@ -63,13 +63,14 @@ OccupancyExtension draining() {
 }  // namespace
 
 Controller::Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-                       Tracer* tracer, bool parallel_heads, Flow flow)
+                       Tracer* tracer, bool parallel_heads, Flow flow, WeightUpdate weight_update)
     : sc_module(name),
       agent_(agent),
       clock_(clock),
       tracer_(tracer),
       parallel_heads_(parallel_heads),
-      flow_(flow) {
+      flow_(flow),
+      weight_update_(weight_update) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(agent.replay().obs_dim());
   SC_HAS_PROCESS(Controller);
@@ -128,18 +129,26 @@ void Controller::occupy(Unit buffer, const OccupancyExtension& change) {
 
 void Controller::advance(uint64_t cycles) {
   local_ += cycles;
+  cycle_ += cycles;
   if (current_stage_ >= 0) stage_cycles_[current_stage_] += cycles;
   if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
 void Controller::join_heads() {
+  issue_update(1);  // the heads' streams end here
+  issue_update(2);
   const uint64_t slower = std::max(head_cycles_[0], head_cycles_[1]);
   head_cycles_ = {0, 0};
   if (slower > 0) advance(slower);
 }
 
-void Controller::close_stage() {
+void Controller::flush_updates() {
   join_heads();
+  issue_update(0);
+}
+
+void Controller::close_stage() {
+  flush_updates();
   if (current_stage_ >= 0) {  // what td3's buffer plan says is dead now
     OccupancyExtension dead;
     dead.release = dying_[current_stage_];
@@ -176,6 +185,13 @@ void Controller::begin_stage(Stage s) {
 
 void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
   const bool beside = parallel_heads_ && g.head >= 0;  // runs beside the other head
+  const int stream = beside ? g.head + 1 : 0;
+  // The delta below the stream's open layer reads that layer's weights: the WUU waits for it.
+  OpenUpdate& open = open_updates_[stream];
+  const bool reads_open = open.open && g.kind == td3::GemmKind::backward && g.net == open.net &&
+                          g.k == open.cols && g.n == open.rows;
+  if (!reads_open) issue_update(stream);
+  if (beside) issue_update(0);  // the heads fork: the stream before them moves on
   if (!beside) join_heads();
   const uint64_t at = beside ? head_cycles_[g.head] : 0;  // the op's start within the request
   if (tracer_) {
@@ -228,10 +244,47 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
   } else {
     advance(slowest);
   }
+  const uint64_t end = cycle_ + (beside ? head_cycles_[g.head] : 0);
+  if (reads_open) {
+    open.ready = end;
+    issue_update(stream);
+  }
+  if (grad && weight_update_ == WeightUpdate::layerwise) open = {true, g.net, g.m, g.n, end};
+}
+
+void Controller::issue_update(int stream) {
+  OpenUpdate& u = open_updates_[stream];
+  if (!u.open) return;
+  u.open = false;
+  const int64_t params = u.rows * u.cols + u.cols;  // the layer's weights and biases it trains
+  const uint64_t start = std::max(u.ready, wuu_free_);
+  if (start < cycle_) throw std::logic_error("controller: a layer reached the WUU late");
+  const uint64_t offset = start - cycle_;
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::fp;
+  op.fp = td3::optimizer_op(agent_.config().optimizer, u.net, params);
+  op.compute = nullptr;  // the agent's update op computes them all at the WU stage
+  const uint64_t unit = send(Unit::wuu, offset);
+  wuu_free_ = start + std::max(unit, update_traffic(op.fp, offset));
+  issued_[static_cast<int>(u.net)] += params;
+}
+
+uint64_t Controller::update_traffic(const td3::FpOp& f, uint64_t offset) {
+  // The gradients come from the gradient buffer (and are dead after the step); everything else
+  // (θ, optimizer state, target weights) lives in the weight buffer.
+  const int64_t weight_words = f.words_read - f.gradient_words;
+  const uint64_t grads = memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND,
+                                f.elements * f.gradient_words * kWord, offset);
+  const uint64_t weight_reads =
+      memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord, offset);
+  const uint64_t weights =
+      weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
+                            f.elements * f.words_written * kWord, offset + weight_reads);
+  return std::max(grads, weights);
 }
 
 void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
-  join_heads();
+  flush_updates();
   if (tracer_) tracer_->value(kTraceOp, now(), kLoss);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
@@ -247,31 +300,35 @@ void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
 }
 
 void Controller::update(const td3::FpOp& f, td3::Compute compute) {
-  join_heads();
+  flush_updates();  // the last open layer goes to the WUU
   if (tracer_) tracer_->value(kTraceOp, now(), kUpdate);
+  const bool optimizer = f.gradient_words > 0;
+  int64_t& issued = issued_[static_cast<int>(f.net)];
+  if (optimizer && issued > 0) {  // layerwise: the WUU has had this net's layers during BP
+    if (issued != f.elements) {
+      throw std::logic_error("controller: the layers given to the WUU during BP hold " +
+                             std::to_string(issued) + " parameters, the update " +
+                             std::to_string(f.elements));
+    }
+    issued = 0;
+    compute();
+    occupy(Unit::gradient_buffer, draining());
+    advance(wuu_free_ > cycle_ ? wuu_free_ - cycle_ : 0);  // what is left of the WUU's work
+    return;
+  }
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
   op.fp = f;
   op.compute = &compute;
   const uint64_t unit = send(Unit::wuu);
   op.compute = nullptr;
-  // The gradients come from the gradient buffer (and are dead after the step); everything else
-  // (θ, optimizer state, target weights) lives in the weight buffer.
-  const bool optimizer = f.gradient_words > 0;
-  const int64_t weight_words = f.words_read - f.gradient_words;
-  const uint64_t grads =
-      memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND, f.elements * f.gradient_words * kWord);
-  const uint64_t weight_reads =
-      memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord);
-  const uint64_t weights =
-      weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
-                            f.elements * f.words_written * kWord, weight_reads);
+  const uint64_t traffic = update_traffic(f, 0);
   if (optimizer) occupy(Unit::gradient_buffer, draining());
-  advance(std::max({unit, grads, weights}));
+  advance(std::max(unit, traffic));
 }
 
 void Controller::noise(const td3::NoiseOp& n) {
-  join_heads();
+  flush_updates();
   if (tracer_) tracer_->value(kTraceOp, now(), kNoise);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::noise;
@@ -280,7 +337,7 @@ void Controller::noise(const td3::NoiseOp& n) {
 }
 
 void Controller::sample(const td3::SampleOp& s) {
-  join_heads();
+  flush_updates();
   if (tracer_) {
     tracer_->value(kTraceOp, now(), kSample);
     tracer_->value(kTraceHbmBytes, now(), s.transitions * s.bytes_per_transition);

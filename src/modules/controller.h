@@ -24,6 +24,16 @@
 //    iterations), and beside its target update otherwise. The agent computes the same numbers in
 //    both flows (stochastic rounding aside: its one stream then interleaves differently).
 //
+// Weight update (hw.weight_update):
+//  - after_backprop (the paper's Fig. 3): the WUU steps a network's parameters in its own stage,
+//    after the whole BP;
+//  - layerwise: BP makes a layer's weight gradient, then the delta below it, which reads that
+//    layer's weights for the last time in the iteration; from then on the WUU may step that
+//    layer, so it does, beside the rest of BP on the array, one layer after another in the order
+//    BP frees them. The WU stage then waits only for what is left. The agent's update op still
+//    computes every parameter at that stage (the same numbers in both modes). Not modelled: the
+//    WUU's weight-buffer traffic and the array's weight reads sharing the buffer's ports.
+//
 // Host-visible registers (the PCIe bridge's address map):
 //   kState       write obs_dim fp32: s_t for the next decision (a register; no work)
 //   kAction      read act_dim fp32: π(s_t) + exploration noise (decision stage)
@@ -99,7 +109,8 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // run side by side: each head's ops follow one another from the point where the heads fork,
   // and the next other op starts when the slower head is done.
   Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-             Tracer* tracer, bool parallel_heads = false, Flow flow = Flow::sequential);
+             Tracer* tracer, bool parallel_heads = false, Flow flow = Flow::sequential,
+             WeightUpdate weight_update = WeightUpdate::after_backprop);
 
   Flow flow() const { return flow_; }
   bool idle() const { return queue_.empty() && running_ == 0; }
@@ -160,7 +171,13 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   void sync();                    // the kernel's time catches up with the local time
   void begin_stage(td3::Stage s);
   void close_stage();
-  void join_heads();             // the heads split: time moves on by the slower head's cycles
+  void join_heads();  // the heads split: time moves on by the slower head's cycles
+  // Layerwise weight update: hands stream `stream`'s open layer (see open_updates_) to the WUU;
+  // flush_updates joins the heads and hands every open layer over (the streams move on).
+  void issue_update(int stream);
+  void flush_updates();
+  // The buffer traffic of a WUU op, starting `offset` cycles into the current op; its cycles.
+  uint64_t update_traffic(const td3::FpOp& f, uint64_t offset);
   sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
   td3::Agent& agent_;
@@ -168,6 +185,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   Tracer* tracer_;
   bool parallel_heads_;
   Flow flow_;
+  WeightUpdate weight_update_;
   OpPayload op_;
   tlm::tlm_generic_payload memory_payload_;
   std::unique_ptr<OccupancyExtension> occupancy_ = std::make_unique<OccupancyExtension>();
@@ -187,6 +205,21 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // Intermediate-buffer bytes that die at the end of each stage (td3::results_die_after).
   std::array<int64_t, td3::kStageCount> dying_{};
   std::array<uint64_t, 2> head_cycles_{};  // cycles of each head since the fork
+
+  // Layerwise weight update. A stream is the ops that follow one another: index 0 for all ops,
+  // or, with the heads split, 1 + the head for a head's GEMMs beside the other's. A stream's open
+  // layer is the last one whose weight gradient it made, until the delta that reads its weights
+  // has run (or the stream moves on without one); then the WUU gets it.
+  struct OpenUpdate {
+    bool open = false;
+    td3::Net net = td3::Net::actor;
+    int64_t rows = 0, cols = 0;  // the gradient's active shape (weights rows × cols, cols biases)
+    uint64_t ready = 0;          // the cycle from which the WUU may step it
+  };
+  std::array<OpenUpdate, 3> open_updates_{};
+  uint64_t cycle_ = 0;     // cycles advanced since the start: the controller's own clock
+  uint64_t wuu_free_ = 0;  // the cycle at which the WUU is done with the layers it was given
+  std::array<int64_t, td3::kNetCount> issued_{};  // parameters of each net given to it so far
 };
 
 }  // namespace td3sim::modules

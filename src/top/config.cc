@@ -101,6 +101,8 @@ TD3SIM_ENUM_NAMES(modules::Split, {"batch", modules::Split::batch},
                   {"heads", modules::Split::heads})
 TD3SIM_ENUM_NAMES(modules::Flow, {"sequential", modules::Flow::sequential},
                   {"overlapped", modules::Flow::overlapped})
+TD3SIM_ENUM_NAMES(modules::WeightUpdate, {"after_backprop", modules::WeightUpdate::after_backprop},
+                  {"layerwise", modules::WeightUpdate::layerwise})
 #undef TD3SIM_ENUM_NAMES
 
 // ---- the schema: every key, its type and what is allowed, once -----------------------------
@@ -263,6 +265,7 @@ void visit(V& v, HwConfig& c) {
   v.section("host", c.host);
   v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
   v.field("flow", c.flow);
+  v.field("weight_update", c.weight_update);
   v.table("resources", c.resources);
   v.table("energy", c.energy);
   v.table("device", c.device);

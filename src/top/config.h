@@ -72,6 +72,7 @@ struct HwConfig {
   HostConfig host;                                 // the host loop
   int64_t quantum_cycles = 100000;                 // the host's TLM quantum, in accelerator cycles
   modules::Flow flow = modules::Flow::sequential;  // controller: the paper's flow, or overlapped
+  modules::WeightUpdate weight_update = modules::WeightUpdate::after_backprop;  // or layerwise
   modules::ResourceCosts resources;  // resource cost table (configs/hw/costs/resources.yaml)
   modules::EnergyCosts energy;       // energy table (configs/hw/costs/energy.yaml)
   modules::DeviceConfig device;      // the FPGA the design must fit

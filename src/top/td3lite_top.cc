@@ -88,7 +88,8 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_, tracer_.get(),
                        modules::kTraceGradientBytes),
       controller_("controller", agent, clock_, tracer_.get(),
-                  config.hw.array.split == modules::Split::heads, config.hw.flow),
+                  config.hw.array.split == modules::Split::heads, config.hw.flow,
+                  config.hw.weight_update),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();

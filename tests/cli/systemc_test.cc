@@ -521,6 +521,31 @@ TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
             b["busy_seconds_per_iteration"].get<double>());
 }
 
+// hw.weight_update=layerwise: the WUU steps each layer once BP is done with it, beside the rest
+// of BP. The agent computes the same numbers (TS subsets included), the WUU does the same fp32
+// operations (the power model's inputs), and only the two optimizer stages get shorter.
+TEST(SystemC, LayerwiseWeightUpdateLearnsTheSameAndShortensOnlyTheUpdateStages) {
+  const fs::path after = fresh("wu_after"), layerwise = fresh("wu_layerwise");
+  int code = 0;
+  capture(tiny_run(after, "systemc"), &code);
+  ASSERT_EQ(code, 0);
+  capture(tiny_run(layerwise, "systemc") + " --set hw.weight_update=layerwise", &code);
+  ASSERT_EQ(code, 0);
+  testing_support::expect_same_results(after, layerwise, /*same_model=*/false);
+  const json a = json::parse(read(after / "summary.json"))["accelerator"],
+             b = json::parse(read(layerwise / "summary.json"))["accelerator"];
+  EXPECT_EQ(a["units"]["wuu"]["actions"], b["units"]["wuu"]["actions"]);
+  for (const auto& [stage, cycles] : a["cycles_per_iteration"]["by_stage"].items()) {
+    const double c = cycles.get<double>(), l = b["cycles_per_iteration"]["by_stage"][stage];
+    if (stage == "critic_wu" || stage == "actor_wu") {
+      EXPECT_LT(l, c) << stage;
+    } else {
+      EXPECT_EQ(l, c) << stage;
+    }
+  }
+  EXPECT_GT(b["fips"].get<double>(), a["fips"].get<double>());
+}
+
 // ---- the VCD trace ------------------------------------------------------------------------------
 
 TEST(SystemC, TheTraceGoesIntoTheRunDirectoryByDefault) {

@@ -90,9 +90,11 @@ struct Bench {
   std::vector<float> action = std::vector<float>(2);
   sc_time action_at, fence_at;
 
-  Bench(const std::string& name, Flow flow)
+  Bench(const std::string& name, Flow flow,
+        WeightUpdate weight_update = WeightUpdate::after_backprop)
       : hbm((name + "_hbm").c_str(), HbmConfig{}, kClock, agent.replay()),
-        controller((name + "_controller").c_str(), agent, kClock, nullptr, false, flow),
+        controller((name + "_controller").c_str(), agent, kClock, nullptr, false, flow,
+                   weight_update),
         host((name + "_host").c_str()) {
     for (int u = 0; u < kUnitCount; ++u) {
       if (static_cast<Unit>(u) == Unit::hbm) {
@@ -225,6 +227,41 @@ TEST(ControllerTestbench, InAnIterationThatStepsTheActorTheDecisionWaitsForTarge
   EXPECT_GT(decision_gemm, wuu[2].at);
   EXPECT_LT(decision_gemm, wuu[3].at);
   EXPECT_LT(b.action_at, b.fence_at);
+}
+
+// Layerwise weight update, against closed forms: every stub GEMM takes 10 cycles and every WUU
+// op 13. A critic's BP is gradient(L2), delta(L2) (the last read of W2), gradient(L1) (no delta
+// below the first layer), for Q1 then Q2; from the BP's start t0:
+//   Q1: g(L2) 0–10, d(L2) 10–20, g(L1) 20–30;  Q2: g(L2) 30–40, d(L2) 40–50, g(L1) 50–60.
+// The WUU takes each layer once BP is done with it, in that order, one at a time: Q1's L2 at 20
+// (after its delta, not at 10), Q1's L1 at 33 (free then), Q2's L2 at 50, Q2's L1 at 63; the WU
+// stage waits from 60 to 76. The agent learns the same numbers as after the whole BP.
+TEST(ControllerTestbench, LayerwiseUpdateStepsEachLayerOnceBpIsDoneWithIt) {
+  Bench after("after", Flow::sequential),
+      layerwise("layerwise", Flow::sequential, WeightUpdate::layerwise);
+  for (Bench* b : {&after, &layerwise}) {
+    b->host.body = [b] {
+      for (int i = 0; i < 5; ++i) b->store(i);
+      b->train();  // a critic-only iteration
+      b->decide();
+    };
+  }
+  sc_core::sc_start();
+  EXPECT_EQ(after.action, layerwise.action);
+  const sc_time t0 = layerwise.unit(Unit::systolic_array).seen[10].at;  // after 10 FW GEMMs
+  std::vector<uint64_t> starts;
+  for (const StubUnit::Seen& s : layerwise.unit(Unit::wuu).seen) {
+    starts.push_back(kClock.cycles(s.at - t0));
+  }
+  EXPECT_EQ(starts, (std::vector<uint64_t>{20, 33, 50, 63}));
+  EXPECT_EQ(after.unit(Unit::wuu).seen.size(), 1u);  // one op for both critics after their BP
+  const auto wu = static_cast<size_t>(td3::Stage::critic_wu);
+  EXPECT_EQ(after.controller.stage_cycles()[wu], 13u);
+  EXPECT_EQ(layerwise.controller.stage_cycles()[wu], 76u - 60u);
+  for (size_t s = 0; s < td3::kStageCount; ++s) {
+    if (s == wu) continue;
+    EXPECT_EQ(after.controller.stage_cycles()[s], layerwise.controller.stage_cycles()[s]) << s;
+  }
 }
 
 TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcd) {
