@@ -79,6 +79,11 @@ Resources SystolicArray::resources(const Costing& k) const {
     adder.ff = c.pe_ff_per_bit * width;
   }
   total += adder * (double(config_.count) * config_.shape.cols);
+  // A broadcast: a register per receiving array on each of A's R lanes (the fan-out's pipeline).
+  const bool shares = config_.split == Split::tiles || config_.split == Split::output;
+  if (config_.broadcast && shares && config_.count > 1) {
+    total.ff += c.pe_ff_per_bit * bits * double(config_.shape.rows) * (config_.count - 1);
+  }
   if (max_m_ > 0) {
     const int64_t wide_blocks = ceil_div(int64_t{config_.shape.cols} * width, 72);
     total.bram36 += double(config_.count) * wide_blocks * ceil_div(max_m_, 512);

@@ -72,6 +72,11 @@ GemmTraffic gemm_traffic(const ArrayConfig& config, int64_t m, int64_t k, int64_
   if (m <= 0 || k <= 0 || n <= 0) return t;
   const int64_t k_folds = ceil_div(k, config.shape.rows), n_folds = ceil_div(n, config.shape.cols);
   t.a_words = static_cast<int64_t>(checked_mul_add(m * k, n_folds, 0));
+  if (config.broadcast && config.split == Split::output) {
+    // Every array folds over the same K folds in the same order: one read of A per N fold step.
+    t.a_words = static_cast<int64_t>(
+        checked_mul_add(m * k, ceil_div(n_folds, std::max<int64_t>(config.count, 1)), 0));
+  }
   if (config.split != Split::tiles) return t;
   const int64_t p = config.count;
   if (p < 1) throw std::invalid_argument("gemm_traffic: the array count must be at least 1");
@@ -79,6 +84,21 @@ GemmTraffic gemm_traffic(const ArrayConfig& config, int64_t m, int64_t k, int64_
   // K fold inner), so block nf's K folds, tiles [nf·KF, (nf+1)·KF), span the arrays from
   // floor(nf·KF / L) to floor(((nf+1)·KF − 1) / L).
   const int64_t tiles = k_folds * n_folds, per_array = ceil_div(tiles, p);
+  if (config.broadcast) {
+    // Step j: array q holds tile q·L + j, of K fold (q·L + j) mod KF; each distinct fold's slice
+    // of A is read once for the arrays that hold it.
+    int64_t words = 0;
+    std::vector<char> held(static_cast<size_t>(k_folds));
+    for (int64_t j = 0; j < per_array; ++j) {
+      std::fill(held.begin(), held.end(), 0);
+      for (int64_t tile = j; tile < tiles; tile += per_array) {
+        const int64_t kf = tile % k_folds;
+        if (held[static_cast<size_t>(kf)]++) continue;
+        words += std::min<int64_t>(config.shape.rows, k - kf * config.shape.rows);
+      }
+    }
+    t.a_words = static_cast<int64_t>(checked_mul_add(m, words, 0));
+  }
   int64_t spare = 0;  // Σ over blocks of (arrays it spans − 1) · its columns
   for (int64_t nf = 0; nf < n_folds; ++nf) {
     const int64_t first = nf * k_folds / per_array, last = ((nf + 1) * k_folds - 1) / per_array;

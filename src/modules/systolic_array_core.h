@@ -30,7 +30,14 @@
 //    accumulator (M×C words and an adder per column, beside its bottom row). The tiles split deals
 //    each array ceil(T/P) consecutive tiles in block order (N fold outer, K fold inner); when one
 //    block's K folds span g arrays, the g − 1 extra partial blocks are written to the result's
-//    buffer and read back to be added there.
+//    buffer and read back to be added there. With `broadcast`, the tiles split's arrays step
+//    through their tiles in lockstep, and at each step the arrays that hold tiles of the same K
+//    fold take that fold's M×R slice of A from one read, fanned out to them: A's words are then
+//    M · Σ over steps of the widths of the distinct K folds held at that step (M·K when every
+//    array's run of tiles starts at a K fold 0, as when P divides the N folds). The output
+//    split's arrays fold over the same K folds in the same order, so a broadcast reads A once
+//    per step of N folds, M·K·ceil(ceil(N/C)/P); the batch split's arrays have rows of their
+//    own, and nothing to share.
 // Not modelled here: stalls on memory (the controller charges the buffers for the traffic).
 
 #include <cstdint>
@@ -63,6 +70,8 @@ struct ArrayConfig {
   double multiplier_budget = 0;  // bit-products of PE multipliers the arrays may take (count 0)
   double fp32_adder_area = 0;    // an fp32 PE's adder, in the same bit-product units
   double dsp_share = 1.0;  // share of PEs whose multiplier is on DSP48E2s; the rest are fabric
+  bool broadcast = false;  // arrays on the same K fold at the same step share A's slice, one
+                           // read for all of them (tiles and output splits; gemm_traffic)
   bool pe_level = false;   // testbenches: GEMMs with explicit operands on the clocked PE model
 };
 

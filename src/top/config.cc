@@ -133,6 +133,7 @@ void visit(V& v, modules::ArrayConfig& c) {
   v.field("multiplier_budget", c.multiplier_budget, Range{0, 1e12});
   v.field("fp32_adder_area", c.fp32_adder_area, Range{0, 1e9});
   v.field("dsp_share", c.dsp_share, Range{0, 1});
+  v.field("broadcast", c.broadcast);
 }
 
 template <class V>

@@ -158,7 +158,7 @@ TEST(Input, BadDseFailsBeforeAnyPoint) {
   EXPECT_EQ(r.err, "td3sim: error: " + bad.string() +
                        ":2: hw.array.cuont: unknown key (did you mean 'count'? allowed: rows, "
                        "cols, double_buffer, pipelined_folds, count, split, multiplier_budget, "
-                       "fp32_adder_area, dsp_share)\n");
+                       "fp32_adder_area, dsp_share, broadcast)\n");
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 

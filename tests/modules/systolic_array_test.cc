@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <set>
 #include <vector>
 
 #include "numerics/bfp.h"
@@ -167,6 +168,59 @@ TEST(SystolicArray, TrafficStreamsAOncePerTileAndSendsCrossArrayPartialsThroughT
   EXPECT_EQ(t.a_words, 256 * 256 * 16);
   EXPECT_GT(t.partial_words, 256 * 256);
   EXPECT_LT(t.partial_words, 2 * 256 * 256);
+}
+
+// The A broadcast of the tiles split, counted tile by tile: tile t is on array t / L at step
+// t mod L, and each (step, K fold) pair that some array holds is one read of that fold's M×R slice.
+TEST(SystolicArray, BroadcastReadsEachKFoldOfAOncePerStep) {
+  for (const auto& [m, k, n] : {std::array<int64_t, 3>{256, 14, 256},
+                                {256, 256, 256},
+                                {256, 256, 1},
+                                {100, 300, 37},
+                                {256, 300, 256}}) {
+    for (int p : {1, 2, 7, 16, 26}) {
+      ArrayConfig config;  // 16×16
+      config.count = p;
+      config.split = Split::tiles;
+      config.broadcast = true;
+      const int64_t k_folds = (k + 15) / 16, n_folds = (n + 15) / 16;
+      const int64_t tiles = k_folds * n_folds, per_array = (tiles + p - 1) / p;
+      std::set<std::pair<int64_t, int64_t>> reads;  // (step, K fold)
+      int64_t a_words = 0;
+      for (int64_t t = 0; t < tiles; ++t) {
+        const int64_t kf = t % k_folds;
+        if (reads.insert({t % per_array, kf}).second)
+          a_words += m * std::min<int64_t>(16, k - kf * 16);
+      }
+      const GemmTraffic broadcast = gemm_traffic(config, m, k, n);
+      EXPECT_EQ(broadcast.a_words, a_words) << m << "x" << k << "x" << n << " P=" << p;
+      config.broadcast = false;
+      const GemmTraffic alone = gemm_traffic(config, m, k, n);
+      EXPECT_EQ(broadcast.partial_words, alone.partial_words);
+      EXPECT_LE(broadcast.a_words, alone.a_words);
+      EXPECT_GE(broadcast.a_words, m * k);
+      if (p == 1) {
+        EXPECT_EQ(broadcast.a_words, alone.a_words) << "one array has no one to share with";
+      }
+    }
+  }
+  // The output split: every array on the same K fold, one read per step of N folds.
+  for (int p : {1, 3, 16}) {
+    ArrayConfig output;
+    output.count = p;
+    output.split = Split::output;
+    output.broadcast = true;
+    EXPECT_EQ(gemm_traffic(output, 256, 300, 256).a_words, 256 * 300 * ((16 + p - 1) / p)) << p;
+    output.split = Split::batch;  // rows of their own: nothing to share
+    EXPECT_EQ(gemm_traffic(output, 256, 300, 256).a_words, 256 * 300 * 16) << p;
+  }
+  // The largest layer on 16 arrays: each array holds one whole N fold, all on the same K fold at
+  // every step, so A is read once instead of 16 times.
+  ArrayConfig config;
+  config.count = 16;
+  config.split = Split::tiles;
+  config.broadcast = true;
+  EXPECT_EQ(gemm_traffic(config, 256, 256, 256).a_words, 256 * 256);
 }
 
 // Pipelined folds save each fold's fill and drain but the last: R + C − 2 = 30 cycles a fold on the
