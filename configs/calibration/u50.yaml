@@ -18,10 +18,15 @@ designs:                       # a column of the paper's tables, its variant, it
   td3lite: {variant: bfp12_ts1}
 set:                           # structural readings of every design (docs/calibration.md)
   hw.flow: overlapped          # host step, decision and PCIe of step t+1 beside training t
+  hw.weight_update: layerwise  # the WUU steps each layer once BP is done with it, beside BP
   hw.array.double_buffer: true
   hw.array.pipelined_folds: true
+  hw.array.broadcast: true     # arrays on one K fold share one read of A's slice
   # fp32 adders in fabric: Vitis HLS's fadd without DSPs (docs/costs.md), DSPs for multipliers
   hw.resources.fp32_adder: {ff: 243, lut: 338, bram36: 0, dsp: 0}
+  # fabric multipliers combinational: a 13x13 or 25x25 LUT multiplier and the PE's partial-sum
+  # add fit in the 6.25 ns of a 160 MHz cycle, so no pipeline registers inside (docs/calibration.md)
+  hw.resources.fabric_multiplier_ff_per_bit2: 0
 free:                          # [min, max, start]; min > 0: searched on a log scale
   td3_ori+ts1.hw.array.count: [1, 16, 4]          # each format's 16x16 arrays
   bfp24.hw.array.count: [1, 32, 7]
@@ -47,8 +52,11 @@ directions:                    # the paper's, reported: they need more than the 
   - "bfp12.fips_per_w <= td3lite.fips_per_w"
 alternatives:                  # each reading's alternative, for the sensitivity table
   sequential_flow: {hw.flow: sequential}
+  update_after_backprop: {hw.weight_update: after_backprop}
+  no_broadcast: {hw.array.broadcast: false}
   no_pipelined_folds: {hw.array.pipelined_folds: false}
   single_buffered_weights: {hw.array.double_buffer: false, hw.array.pipelined_folds: false}
   fp32_adders_on_dsps: {hw.resources.fp32_adder: {ff: 205, lut: 219, bram36: 0, dsp: 2}}
   lut_multipliers_at_amds_core: {hw.resources.fabric_multiplier_lut_per_bit2: 1.13}
+  pipelined_fabric_multipliers: {hw.resources.fabric_multiplier_ff_per_bit2: 0.3}
   weights_in_bram: {hw.weight_buffer.memory: bram, hw.gradient_buffer.memory: bram}

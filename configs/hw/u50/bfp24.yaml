@@ -4,20 +4,23 @@
 # rerun it.
 include: base.yaml
 flow: overlapped
+weight_update: layerwise
 array:
   double_buffer: true
   pipelined_folds: true
+  broadcast: true
   count: 7
-  dsp_share: 0.682031
+  dsp_share: 0.654687
 resources:
   fp32_adder:
     ff: 243
     lut: 338
     bram36: 0
     dsp: 0
+  fabric_multiplier_ff_per_bit2: 0
 weight_buffer:
-  ports: 262
+  ports: 245
 wuu:
-  lanes: 43
+  lanes: 45
 energy:
-  static_w: 20.1901
+  static_w: 19.9653

@@ -4,9 +4,11 @@
 # rerun it.
 include: base.yaml
 flow: overlapped
+weight_update: layerwise
 array:
   double_buffer: true
   pipelined_folds: true
+  broadcast: true
   count: 4
 resources:
   fp32_adder:
@@ -14,9 +16,10 @@ resources:
     lut: 338
     bram36: 0
     dsp: 0
+  fabric_multiplier_ff_per_bit2: 0
 weight_buffer:
-  ports: 262
+  ports: 245
 wuu:
-  lanes: 43
+  lanes: 45
 energy:
-  static_w: 20.1901
+  static_w: 19.9653
