@@ -191,8 +191,11 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
   const bool reads_open = open.open && g.kind == td3::GemmKind::backward && g.net == open.net &&
                           g.k == open.cols && g.n == open.rows;
   if (!reads_open) issue_update(stream);
-  if (beside) issue_update(0);  // the heads fork: the stream before them moves on
-  if (!beside) join_heads();
+  if (beside) {
+    issue_update(0);  // the heads fork: the stream before them moves on
+  } else {
+    join_heads();
+  }
   const uint64_t at = beside ? head_cycles_[g.head] : 0;  // the op's start within the request
   if (tracer_) {
     tracer_->value(kTraceOp, now() + clock_.time(at), kForward + static_cast<uint64_t>(g.kind));
