@@ -40,10 +40,18 @@ void BramBuffer::fill(int64_t bytes) {
   }
 }
 
+int64_t BramBuffer::port_words(int64_t bytes) const {
+  if (bytes <= 0) return 0;
+  if (config_.stored_as == StoredAs::pe_format) {  // packed: whole values to a port word
+    const int64_t per_word = std::max(1, config_.word_bits / config_.value_bits);
+    return ceil_div(ceil_div(bytes, int64_t{4}), per_word);
+  }
+  return ceil_div(bytes * 8, config_.word_bits);
+}
+
 uint64_t BramBuffer::cycles(int64_t bytes) const {
   if (bytes <= 0) return 0;
-  const int64_t words = ceil_div(bytes * 8, config_.word_bits);
-  return static_cast<uint64_t>(config_.latency + ceil_div(words, config_.ports));
+  return static_cast<uint64_t>(config_.latency + ceil_div(port_words(bytes), config_.ports));
 }
 
 int64_t BramBuffer::blocks(int width, int64_t block_bits) const {
@@ -72,10 +80,13 @@ void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& 
   trans.get_extension(occupancy);
   const int64_t bytes = trans.get_data_length();
   const uint64_t c = cycles(bytes);
+  // What the ports moved: the access's bytes, or its packed words when stored as pe_format.
+  const int64_t moved =
+      config_.stored_as == StoredAs::pe_format ? port_words(bytes) * config_.word_bits / 8 : bytes;
   if (trans.is_read()) {
-    stats_.count(Counter::bytes_read, static_cast<uint64_t>(bytes));
+    stats_.count(Counter::bytes_read, static_cast<uint64_t>(moved));
   } else if (trans.is_write()) {
-    stats_.count(Counter::bytes_written, static_cast<uint64_t>(bytes));
+    stats_.count(Counter::bytes_written, static_cast<uint64_t>(moved));
   } else if (!occupancy || bytes != 0) {
     trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
     return;

@@ -2,7 +2,10 @@
 // bram_buffer: an on-chip buffer of BRAM36 blocks (three instances: weight, intermediate,
 // gradient). Contract: a read or write of data_length bytes moves ceil(bytes·8 / word_bits)
 // words through `ports` ports, one word per port per cycle, after `latency` cycles; the cycles
-// are added to the delay. The data stay in the agent's matrices (the golden state), which the
+// are added to the delay. A buffer stored as pe_format holds its values packed at value_bits
+// each, so an access of bytes/4 fp32 values moves them floor(word_bits / value_bits) to a word
+// (BFP12's 13-bit values: two to a 32-bit port word; fp32 and BFP24: one), and counts the bytes
+// of those words. The data stay in the agent's matrices (the golden state), which the
 // buffer holds by reference: it models capacity, placement (named regions), occupancy and port
 // traffic, not storage. A region that does not fit is an error at construction. An access's
 // OccupancyExtension (modules/unit_protocol.h) fills, releases or drains the dynamic part; a
@@ -32,6 +35,7 @@ class BramBuffer : public sc_core::sc_module, public Accounted {
   // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
   void reserve(const std::string& region, int64_t bytes);
   uint64_t cycles(int64_t bytes) const;
+  int64_t port_words(int64_t bytes) const;  // the port words an access of `bytes` moves
   // capacity_kib 0: the buffer is as large as the peak occupancy the run has reached so far.
   bool sized_to_peak() const { return config_.capacity_kib == 0; }
   int64_t capacity_bytes() const { return sized_to_peak() ? peak_ : config_.capacity_kib * 1024; }

@@ -53,7 +53,7 @@ TEST(Calibration, ShippedDesignsAreCalibratesOutputAndHoldTheHardConstraints) {
     }
   }
   EXPECT_EQ(within, j["summary"]["within_10_percent"].get<int>());
-  EXPECT_GE(within, 19) << "docs/calibration.md states 19 of 35 cells within 10%";
+  EXPECT_GE(within, 20) << "docs/calibration.md states 20 of 35 cells within 10%";
   EXPECT_LE(j["summary"]["free_parameters"].get<int>(), 8);
 }
 

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "env_bridge/pcie_bridge.h"
 #include "modules/bram_buffer.h"
@@ -34,6 +37,34 @@ void memory_access(tlm::tlm_generic_payload& p, tlm::tlm_command command, unsign
   p.set_data_length(bytes);
   p.set_streaming_width(bytes);
   p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+}
+
+// Stored as pe_format, values move packed: 1000 bytes are 250 fp32 values; at 13 bits two go to a
+// 32-bit port word (125 words, 32 cycles over 4 ports, 500 bytes moved), at 8 bits four (63
+// words), at 25 bits one (250 words, as fp32).
+TEST(BramBuffer, PackedValuesMoveSeveralToAPortWord) {
+  Testbench tb("tb", 3);
+  std::vector<std::unique_ptr<BramBuffer>> buffers;
+  for (int bits : {13, 8, 25}) {
+    BramConfig c{64, 32, 4, 2};
+    c.stored_as = StoredAs::pe_format;
+    c.value_bits = bits;
+    buffers.push_back(
+        std::make_unique<BramBuffer>(("packed" + std::to_string(bits)).c_str(), c, kClock));
+    tb.sockets[buffers.size() - 1].bind(buffers.back()->socket);
+  }
+  std::vector<sc_time> reads;
+  tb.run([&] {
+    for (int i = 0; i < 3; ++i) {
+      tlm::tlm_generic_payload r;
+      memory_access(r, tlm::TLM_READ_COMMAND, 1000);
+      reads.push_back(tb.transport(i, r));
+    }
+  });
+  EXPECT_EQ(reads, (std::vector<sc_time>{cycles(2 + 32), cycles(2 + 16), cycles(2 + 63)}));
+  EXPECT_EQ(buffers[0]->stats().action(Counter::bytes_read), 500u);
+  EXPECT_EQ(buffers[1]->stats().action(Counter::bytes_read), 252u);
+  EXPECT_EQ(buffers[2]->stats().action(Counter::bytes_read), 1000u);
 }
 
 TEST(BramBuffer, MovesWordsThroughItsPortsAndRefusesWhatDoesNotFit) {
