@@ -10,7 +10,7 @@ array:
   pipelined_folds: true
   broadcast: true
   count: 7
-  dsp_share: 0.654687
+  dsp_share: 0.642968
 resources:
   fp32_adder:
     ff: 243
@@ -19,8 +19,8 @@ resources:
     dsp: 0
   fabric_multiplier_ff_per_bit2: 0
 weight_buffer:
-  ports: 245
+  ports: 104
 wuu:
-  lanes: 45
+  lanes: 53
 energy:
-  static_w: 19.9653
+  static_w: 20.1149

@@ -18,8 +18,8 @@ resources:
     dsp: 0
   fabric_multiplier_ff_per_bit2: 0
 weight_buffer:
-  ports: 245
+  ports: 104
 wuu:
-  lanes: 45
+  lanes: 53
 energy:
-  static_w: 19.9653
+  static_w: 20.1149
