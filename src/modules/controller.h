@@ -28,7 +28,7 @@
 //  - after_backprop (the paper's Fig. 3): the WUU steps a network's parameters in its own stage,
 //    after the whole BP;
 //  - layerwise: BP makes a layer's weight gradient, then the delta below it, which reads that
-//    layer's weights for the last time in the iteration; from then on the WUU may step that
+//    layer's old weights for the last time; from then on the WUU may step that
 //    layer, so it does, beside the rest of BP on the array, one layer after another in the order
 //    BP frees them. The WU stage then waits only for what is left. The agent's update op still
 //    computes every parameter at that stage (the same numbers in both modes). Not modelled: the

@@ -80,7 +80,7 @@ enum class Flow { sequential, overlapped };
 
 // When the WUU steps a network's parameters (docs/accelerator.md): after its whole BP (the
 // paper's Fig. 3), or layer by layer, each layer as soon as BP has made its gradient and read its
-// weights for the last time, beside the rest of BP on the array.
+// old weights for the last time, beside the rest of BP on the array.
 enum class WeightUpdate { after_backprop, layerwise };
 
 }  // namespace td3sim::modules
