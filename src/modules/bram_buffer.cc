@@ -44,7 +44,8 @@ int64_t BramBuffer::port_words(int64_t bytes) const {
   if (bytes <= 0) return 0;
   if (config_.stored_as == StoredAs::pe_format) {  // packed: whole values to a port word
     const int64_t per_word = std::max(1, config_.word_bits / config_.value_bits);
-    return ceil_div(ceil_div(bytes, int64_t{4}), per_word);
+    const int64_t values = ceil_div(bytes, int64_t{sizeof(float)});  // accesses carry fp32 values
+    return ceil_div(values, per_word);
   }
   return ceil_div(bytes * 8, config_.word_bits);
 }

@@ -12,6 +12,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "cli/run_results.h"
@@ -499,16 +500,22 @@ TEST(SystemC, OverlappedFlowKeepsTheAcceleratorBusyWhenTrainingIsLonger) {
   }
 }
 
-TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
-  const fs::path sequential = fresh("flow_sequential"), overlapped = fresh("flow_overlapped");
+// The tiny run on the model twice, the second with `change` (--set ...): both must learn the same
+// numbers; returns their summaries' accelerator objects.
+std::pair<json, json> tiny_runs_learning_alike(const std::string& name, const std::string& change) {
+  const fs::path a = fresh(name + "_as_shipped"), b = fresh(name + "_changed");
   int code = 0;
-  capture(tiny_run(sequential, "systemc"), &code);
-  ASSERT_EQ(code, 0);
-  capture(tiny_run(overlapped, "systemc") + " --set hw.flow=overlapped", &code);
-  ASSERT_EQ(code, 0);
-  testing_support::expect_same_results(sequential, overlapped, /*same_model=*/false);
-  const json a = json::parse(read(sequential / "summary.json"))["accelerator"],
-             b = json::parse(read(overlapped / "summary.json"))["accelerator"];
+  capture(tiny_run(a, "systemc"), &code);
+  EXPECT_EQ(code, 0);
+  capture(tiny_run(b, "systemc") + " " + change, &code);
+  EXPECT_EQ(code, 0);
+  testing_support::expect_same_results(a, b, /*same_model=*/false);
+  return {json::parse(read(a / "summary.json"))["accelerator"],
+          json::parse(read(b / "summary.json"))["accelerator"]};
+}
+
+TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
+  const auto [a, b] = tiny_runs_learning_alike("flow", "--set hw.flow=overlapped");
   EXPECT_EQ(b["flow"], "overlapped");
   // The same work in less time: every stage's cycles agree (the last random step's store falls
   // into the training window when it is posted), the iteration is shorter.
@@ -525,15 +532,7 @@ TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
 // of BP. The agent computes the same numbers (TS subsets included), the WUU does the same fp32
 // operations (the power model's inputs), and only the two optimizer stages get shorter.
 TEST(SystemC, LayerwiseWeightUpdateLearnsTheSameAndShortensOnlyTheUpdateStages) {
-  const fs::path after = fresh("wu_after"), layerwise = fresh("wu_layerwise");
-  int code = 0;
-  capture(tiny_run(after, "systemc"), &code);
-  ASSERT_EQ(code, 0);
-  capture(tiny_run(layerwise, "systemc") + " --set hw.weight_update=layerwise", &code);
-  ASSERT_EQ(code, 0);
-  testing_support::expect_same_results(after, layerwise, /*same_model=*/false);
-  const json a = json::parse(read(after / "summary.json"))["accelerator"],
-             b = json::parse(read(layerwise / "summary.json"))["accelerator"];
+  const auto [a, b] = tiny_runs_learning_alike("weight_update", "--set hw.weight_update=layerwise");
   EXPECT_EQ(a["units"]["wuu"]["actions"], b["units"]["wuu"]["actions"]);
   for (const auto& [stage, cycles] : a["cycles_per_iteration"]["by_stage"].items()) {
     const double c = cycles.get<double>(), l = b["cycles_per_iteration"]["by_stage"][stage];
