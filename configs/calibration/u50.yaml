@@ -34,7 +34,7 @@ free:                          # [min, max, start]; min > 0: searched on a log s
   bfp24.hw.array.dsp_share: [0.0, 1.0, 0.6]        # the designers' DSP/fabric split
   bfp12+td3lite.hw.array.dsp_share: [0.0, 1.0, 0.3]
   hw.weight_buffer.ports: [64, 1024, 256]          # the feeds follow it
-  hw.wuu.lanes: [8, 256, 128]                      # RMSprop lanes
+  hw.resources.shell.ff: [20000, 400000, 120000]   # the platform's registers (no published count)
   hw.energy.static_w: [10.0, 26.0, 22.0]           # one static power for every design
 constraints:
   - fits                       # every design fits the U50

@@ -53,8 +53,43 @@ TEST(Calibration, ShippedDesignsAreCalibratesOutputAndHoldTheHardConstraints) {
     }
   }
   EXPECT_EQ(within, j["summary"]["within_10_percent"].get<int>());
-  EXPECT_GE(within, 20) << "docs/calibration.md states 20 of 35 cells within 10%";
+  EXPECT_GE(within, 24) << "docs/calibration.md states 24 of 35 cells within 10%";
   EXPECT_LE(j["summary"]["free_parameters"].get<int>(), 8);
+}
+
+// The two directions the fit cannot hold on Hopper (docs/calibration.md): sharing the first
+// critic layer at 300 nodes costs more MACs than it saves when the critic's input is narrow
+// (Hopper: 14 values) and fewer when it is wide (Ant: 119). On the shipped designs, where TS1
+// does fewer MACs than TD3-ori it is also faster, and TD3lite's FIPS/W is not below BFP12's.
+json estimate(const std::string& env, const std::string& design, const std::string& variant) {
+  int code = -1;
+  const std::string out = testing_support::capture(
+      "estimate --env " + env + " --hw u50/" + design + " --variant " + variant + " -n 8 --json",
+      &code);
+  EXPECT_EQ(code, 0) << out;
+  return code == 0 ? json::parse(out) : json::object();
+}
+
+double macs(const json& r) {
+  return r["array"]["macs_per_iteration"].get<double>();
+}
+
+TEST(Calibration, SharingIsFasterWhereItSavesMacs) {
+  const json hopper_ori = estimate("hopper", "td3_ori", "td3_ori");
+  const json hopper_ts1 = estimate("hopper", "ts1", "ts1");
+  ASSERT_TRUE(hopper_ori.contains("array") && hopper_ts1.contains("array"));
+  EXPECT_GT(macs(hopper_ts1), 1.05 * macs(hopper_ori));
+
+  const json ant_ori = estimate("ant", "td3_ori", "td3_ori");
+  const json ant_ts1 = estimate("ant", "ts1", "ts1");
+  const json ant_bfp12 = estimate("ant", "bfp12", "bfp12");
+  const json ant_lite = estimate("ant", "td3lite", "bfp12_ts1");
+  ASSERT_TRUE(ant_ori.contains("fips") && ant_ts1.contains("fips") && ant_bfp12.contains("fips") &&
+              ant_lite.contains("fips"));
+  EXPECT_LT(macs(ant_ts1), macs(ant_ori));
+  EXPECT_GE(ant_ts1["fips"].get<double>(), ant_ori["fips"].get<double>());
+  EXPECT_GE(ant_lite["power"]["fips_per_w"].get<double>(),
+            ant_bfp12["power"]["fips_per_w"].get<double>());
 }
 
 }  // namespace

@@ -17,9 +17,9 @@ resources:
     bram36: 0
     dsp: 0
   fabric_multiplier_ff_per_bit2: 0
+  shell:
+    ff: 65299
 weight_buffer:
-  ports: 104
-wuu:
-  lanes: 53
+  ports: 146
 energy:
-  static_w: 20.1149
+  static_w: 19.8909
