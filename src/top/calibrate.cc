@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "env_bridge/environment.h"
 #include "top/estimate_child.h"
 #include "top/files.h"
 
@@ -148,7 +149,7 @@ std::string CalibrationConfig::Free::label() const {
   return l.empty() ? key : l + "." + key;
 }
 
-CalibrationConfig load_calibration(const std::string& path) {
+CalibrationConfig load_calibration(const std::string& path, const CalibrationOverrides& overrides) {
   const KeyFile f(
       path, "calibration file",
       {"name", "env", "iterations", "base", "paper", "out", "rows", "designs", "set", "free",
@@ -164,6 +165,14 @@ CalibrationConfig load_calibration(const std::string& path) {
   const fs::path folder = fs::path(path).parent_path();
   c.name = f.file_name("name", fs::path(path).stem().string());
   c.env = f.choice("env", env::env_names(), "hopper");
+  if (!overrides.env.empty()) {
+    try {
+      env::env_spec(overrides.env);  // names the allowed environments when it is not one
+    } catch (const env::EnvError& e) {
+      throw ConfigError("--env " + printable(overrides.env, 40) + ": " + e.what());
+    }
+    c.env = overrides.env;
+  }
   c.iterations = f.integer("iterations", 1, 1000, 8);
   c.max_evaluations = f.integer("max_evaluations", 1, 1000000, 2000);
   if (f.has("tolerance")) {
@@ -183,6 +192,7 @@ CalibrationConfig load_calibration(const std::string& path) {
   c.base = f.text("base", "u50/base");
   c.paper = (folder / f.text("paper", "../paper/tables.yaml")).lexically_normal().string();
   c.out = (folder / f.text("out", "../hw/u50")).lexically_normal().string();
+  if (!overrides.out.empty()) c.out = fs::path(overrides.out).lexically_normal().string();
   c.rows = f.names("rows", {"fips", "power_w", "fips_per_w", "ff", "lut", "bram36", "dsp"});
 
   YAML::Node paper;
@@ -280,7 +290,8 @@ CalibrationConfig load_calibration(const std::string& path) {
   // Every design's config, loaded as its estimate will load it, at the free parameters' bounds.
   const std::string run_config = default_config_path();
   Includes includes;
-  includes.env = find_named_config(run_config, "envs", c.env, f.where("env") + ": env");
+  includes.env = find_named_config(run_config, "envs", c.env,
+                                   overrides.env.empty() ? f.where("env") + ": env" : "--env");
   includes.hw = find_named_config(run_config, "hw", c.base, f.where("base") + ": base");
   for (const CalibrationConfig::Design& d : c.designs) {
     includes.td3 = find_named_config(run_config, "td3", d.variant,

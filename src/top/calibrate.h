@@ -69,9 +69,16 @@ struct CalibrationConfig {
   std::vector<Alternative> alternatives;
 };
 
+// What the command line puts in place of a file's keys (empty: the file's own): `env`, the
+// benchmark every estimate runs; `out`, the folder written (relative to the working directory).
+struct CalibrationOverrides {
+  std::string env, out;
+};
+
 // Reads and checks a calibration file: unknown keys, bad bounds, a design, row or key the paper's
 // tables or the config schema do not know all fail here with one line, before any estimate.
-CalibrationConfig load_calibration(const std::string& path);
+CalibrationConfig load_calibration(const std::string& path,
+                                   const CalibrationOverrides& overrides = {});
 
 struct CalibrateOptions {
   int jobs = 2;

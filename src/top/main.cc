@@ -493,8 +493,9 @@ int run_dse_command(const std::string& file) {
   return 0;
 }
 
-int run_calibrate_command(const std::string& file, const CalibrateOptions& options) {
-  const CalibrationConfig c = load_calibration(file);
+int run_calibrate_command(const std::string& file, const CalibrationOverrides& overrides,
+                          const CalibrateOptions& options) {
+  const CalibrationConfig c = load_calibration(file, overrides);
   const CalibrateResult r =
       run_calibration(c, options, fs::read_symlink("/proc/self/exe").string());
   for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());
@@ -687,6 +688,11 @@ int run(int argc, char** argv) {
                           "writes from its calibration.json, cell for cell");
   bool no_loo = false;
   calibrate_cmd->add_flag("--no-leave-one-out", no_loo, "skip the leave-one-design-out fits");
+  CalibrationOverrides calibrate_overrides;
+  calibrate_cmd->add_option("--env", calibrate_overrides.env,
+                            "fit on this environment instead of the file's env (configs/envs/)");
+  calibrate_cmd->add_option("-o,--out", calibrate_overrides.out,
+                            "write (or --check) this folder instead of the file's out");
 
   // Bad values of the options above throw ConfigError from here; CLI11's own errors (an unknown
   // option, a missing value) become one line too.
@@ -740,7 +746,7 @@ int run(int argc, char** argv) {
   if (dse_cmd->parsed()) return run_dse_command(dse_file);
   if (calibrate_cmd->parsed()) {
     calibrate.leave_one_out = !no_loo;
-    return run_calibrate_command(calibrate_file, calibrate);
+    return run_calibrate_command(calibrate_file, calibrate_overrides, calibrate);
   }
   return run_rollout(rollout_options, force);
 }

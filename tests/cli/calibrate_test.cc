@@ -80,6 +80,29 @@ TEST(Calibrate, FitsAKnownOptimumAndPredictsEachDesignFromTheOther) {
       << edited.err;
 }
 
+// --env and --out replace the file's env and out: the fit runs the other benchmark and writes
+// the other folder, and the file's own out is left alone.
+TEST(Calibrate, EnvAndOutOptionsReplaceTheFilesOwn) {
+  const fs::path dir = fresh_dir("calibrate_env_out");
+  const fs::path file = write_file(dir,
+                                   "rows: [bram36]\ndesigns:\n  bfp12: {variant: bfp12}\n"
+                                   "free:\n  hw.resources.shell.bram36: [0, 1000, 100]\n"
+                                   "max_evaluations: 3\n");
+  const fs::path elsewhere = dir / "elsewhere";
+  const Result r = run("calibrate " + file.string() + " --env walker2d --out " +
+                       elsewhere.string() + " --no-leave-one-out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(read(elsewhere / "calibration.json"));
+  EXPECT_EQ(j["env"], "walker2d");
+  EXPECT_TRUE(fs::exists(elsewhere / "bfp12.yaml"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const Result check = run("calibrate " + file.string() + " --env walker2d --out " +
+                           elsewhere.string() + " --check");
+  EXPECT_EQ(check.code, 0) << check.err;
+  expect_refused("calibrate " + file.string() + " --env mars", "--env mars: unknown environment");
+  expect_refused("calibrate " + file.string() + " --env mars", "walker2d");
+}
+
 TEST(Calibrate, BadCalibrationFilesNameTheProblem) {
   const fs::path dir = fresh_dir("calibrate_bad");
   const std::string designs = "rows: [dsp]\ndesigns:\n  bfp12: {variant: bfp12}\n";
