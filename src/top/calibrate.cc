@@ -15,7 +15,6 @@
 #include <sstream>
 #include <thread>
 
-#include "env_bridge/environment.h"
 #include "top/estimate_child.h"
 #include "top/files.h"
 
@@ -165,14 +164,7 @@ CalibrationConfig load_calibration(const std::string& path, const CalibrationOve
   const fs::path folder = fs::path(path).parent_path();
   c.name = f.file_name("name", fs::path(path).stem().string());
   c.env = f.choice("env", env::env_names(), "hopper");
-  if (!overrides.env.empty()) {
-    try {
-      env::env_spec(overrides.env);  // names the allowed environments when it is not one
-    } catch (const env::EnvError& e) {
-      throw ConfigError("--env " + printable(overrides.env, 40) + ": " + e.what());
-    }
-    c.env = overrides.env;
-  }
+  if (!overrides.env.empty()) c.env = overrides.env;  // checked with the configs below
   c.iterations = f.integer("iterations", 1, 1000, 8);
   c.max_evaluations = f.integer("max_evaluations", 1, 1000000, 2000);
   if (f.has("tolerance")) {
@@ -290,8 +282,9 @@ CalibrationConfig load_calibration(const std::string& path, const CalibrationOve
   // Every design's config, loaded as its estimate will load it, at the free parameters' bounds.
   const std::string run_config = default_config_path();
   Includes includes;
-  includes.env = find_named_config(run_config, "envs", c.env,
-                                   overrides.env.empty() ? f.where("env") + ": env" : "--env");
+  includes.env = overrides.env.empty()
+                     ? find_named_config(run_config, "envs", c.env, f.where("env") + ": env")
+                     : find_env_config(run_config, c.env, "--env");
   includes.hw = find_named_config(run_config, "hw", c.base, f.where("base") + ": base");
   for (const CalibrationConfig::Design& d : c.designs) {
     includes.td3 = find_named_config(run_config, "td3", d.variant,

@@ -644,6 +644,17 @@ std::string find_named_config(const std::string& run_config, const std::string& 
                     ")");
 }
 
+std::string find_env_config(const std::string& run_config, const std::string& name,
+                            const std::string& option) {
+  const std::string source = option + " " + printable(name, 40);
+  try {
+    env::env_spec(name);  // names the allowed environments when `name` is not one
+  } catch (const env::EnvError& e) {
+    throw ConfigError(source + ": " + e.what());
+  }
+  return find_named_config(run_config, "envs", name, source);
+}
+
 std::string to_yaml(const Config& config) {
   Config copy = config;
   YAML::Emitter out;

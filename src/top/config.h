@@ -131,6 +131,11 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
 std::string find_named_config(const std::string& run_config, const std::string& folder,
                               const std::string& name, const std::string& source);
 
+// The same for an environment named by a command-line `option` (--env): first ConfigError
+// "<option> NAME: unknown environment ... (allowed: ...)" when td3sim has no such environment.
+std::string find_env_config(const std::string& run_config, const std::string& name,
+                            const std::string& option);
+
 // `td3sim sweep FILE`: variants × environments × seeds, each a `td3sim run` of `steps` steps
 // (configs/sweeps/*.yaml).
 struct SweepConfig {

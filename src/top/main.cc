@@ -92,14 +92,7 @@ struct ConfigOptions {
       throw ConfigError(config_option + " " + printable(config_path, 40) + ": " + problem);
     }
     Includes includes;
-    if (!env.empty()) {
-      try {
-        env::env_spec(env);  // names the allowed environments when `env` is not one
-      } catch (const env::EnvError& e) {
-        throw ConfigError("--env " + printable(env, 40) + ": " + e.what());
-      }
-      includes.env = find_named_config(config_path, "envs", env, "--env " + printable(env, 40));
-    }
+    if (!env.empty()) includes.env = find_env_config(config_path, env, "--env");
     if (!variant.empty()) {
       includes.td3 =
           find_named_config(config_path, "td3", variant, "--variant " + printable(variant, 40));
