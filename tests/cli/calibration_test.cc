@@ -63,9 +63,10 @@ TEST(Calibration, ShippedDesignsAreCalibratesOutputAndHoldTheHardConstraints) {
 // does fewer MACs than TD3-ori it is also faster, and TD3lite's FIPS/W is not below BFP12's.
 json estimate(const std::string& env, const std::string& design, const std::string& variant) {
   int code = -1;
-  const std::string out = testing_support::capture(
-      "estimate --env " + env + " --hw u50/" + design + " --variant " + variant + " -n 8 --json",
-      &code);
+  const std::string out =
+      testing_support::capture("estimate --env " + env + " --hw u50/" + design + " --variant " +
+                                   variant + " -n 8 --cpu-iterations 0 --json",
+                               &code);
   EXPECT_EQ(code, 0) << out;
   return code == 0 ? json::parse(out) : json::object();
 }
