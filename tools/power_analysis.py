@@ -30,17 +30,24 @@ import pathlib
 import statistics
 import sys
 
-# The paper's learning claims (Tables I and II, "average" column: the change against TD3-ori).
+# The paper's learning claims tested (Tables I and II): variant and kind ("large": to be
+# detected, "small": to be bounded). Each claim's size is the paper's change against TD3-ori
+# averaged over the robots the pilot covers, the average `td3sim report` compares against, read
+# from configs/paper/tables.yaml.
 CLAIMS = [
-    ("bfp24", -0.04, "small", "Table I: BFP24 -4%"),
-    ("bfp12", -0.20, "large", "Table I: BFP12 -20%"),
-    ("bfp11", -0.27, "large", "Table I: BFP11 -27%"),
-    ("bfp10", -0.58, "large", "Table I: BFP10 -58%"),
-    ("ts1", -0.022, "small", "Table II: TS1 -2.2%"),
-    ("bfp12_ts1", -0.057, "small", "Table II: BFP12-TS1 (TD3lite) -5.7%"),
-    ("bfp12_ts2", -0.46, "large", "Table II: BFP12-TS2 -46%"),
-    ("bfp12_hs1_300", -0.29, "large", "Table II: BFP12-HS1 (300) -29%"),
+    ("table1", "bfp24", "small"),
+    ("table1", "bfp12", "large"),
+    ("table1", "bfp11", "large"),
+    ("table1", "bfp10", "large"),
+    ("table2", "ts1", "small"),
+    ("table2", "bfp12_ts1", "small"),
+    ("table2", "bfp12_ts2", "large"),
+    ("table2", "bfp12_hs1_300", "large"),
 ]
+LABELS = {"bfp24": "BFP24", "bfp12": "BFP12", "bfp11": "BFP11", "bfp10": "BFP10", "ts1": "TS1",
+          "bfp12_ts1": "BFP12-TS1 (TD3lite)", "bfp12_ts2": "BFP12-TS2",
+          "bfp12_hs1_300": "BFP12-HS1 (300)"}
+PAPER_TABLES = pathlib.Path(__file__).resolve().parent.parent / "configs" / "paper" / "tables.yaml"
 # The subset the issue names for a budget that does not fit every variant.
 SUBSET = ["td3_ori", "bfp24", "bfp12", "bfp10", "ts1", "bfp12_ts1", "bfp12_hs1_300", "bfp12_ts2"]
 FINAL_EVALS = 5  # "final performance": the mean of the last 5 evaluations (25k steps)
@@ -57,6 +64,39 @@ def phi(x):
 def read_curve(path):
     with open(path) as f:
         return [(int(r["step"]), float(r["mean_return"])) for r in csv.DictReader(f)]
+
+
+def paper_values(path):
+    """{table: {env: {variant: value}}} from the `paper:` maps of tables.yaml (one flow map of
+    numbers per robot, the file's only form for them)."""
+    tables, table, in_paper = {}, None, False
+    for line in path.read_text().splitlines():
+        text = line.split("#", 1)[0].rstrip()
+        if not text:
+            continue
+        indent = len(text) - len(text.lstrip())
+        key, _, rest = text.strip().partition(":")
+        if indent == 0:
+            table, in_paper = key, False
+        elif indent == 2:
+            in_paper = key == "paper"
+        elif in_paper and rest.strip().startswith("{"):
+            cells = rest.strip().strip("{}").split(",")
+            tables.setdefault(table, {})[key] = {
+                name.strip(): float(value) for name, value in (c.split(":") for c in cells)}
+    return tables
+
+
+def claims(envs):
+    """(variant, change, kind, label) per claim: the paper's change averaged over envs."""
+    paper = paper_values(PAPER_TABLES)
+    out = []
+    for table, variant, kind in CLAIMS:
+        rows = [paper[table][env] for env in envs]
+        delta = statistics.mean(r[variant] / r["td3_ori"] - 1.0 for r in rows)
+        label = f"Table {'I' if table == 'table1' else 'II'}: {LABELS[variant]}"
+        out.append((variant, delta, kind, label))
+    return out
 
 
 def metrics(curve, budget):
@@ -121,7 +161,7 @@ def main():
     w("")
     w("| claim | change | " + " | ".join(f"{b // 1000}k" for b in budgets) + " |")
     w("|---|---|" + "---|" * len(budgets))
-    for variant, delta, _, label in CLAIMS:
+    for variant, delta, _, label in claims(envs):
         cells = [str(seeds_needed(delta, [cv[(b, e, 'max')] for e in envs])) for b in budgets]
         w(f"| {label} | {delta:+.1%} | " + " | ".join(cells) + " |")
     w("")
@@ -142,7 +182,7 @@ def main():
     w("| claim | " + " | ".join(f"{b // 1000}k × {n} seeds ({hours(b, n, SUBSET):.1f} h)"
                                  for b, n in options) + " |")
     w("|---|" + "---|" * len(options))
-    for variant, delta, _, label in CLAIMS:
+    for variant, delta, _, label in claims(envs):
         cells = [f"{power(delta, [cv[(b, e, 'max')] for e in envs], n):.0%}" for b, n in options]
         w(f"| {label} | " + " | ".join(cells) + " |")
     w("")
@@ -151,7 +191,7 @@ def main():
     w("")
     w("| claim | " + " | ".join(f"{b // 1000}k × {n}" for b, n in options) + " |")
     w("|---|" + "---|" * len(options))
-    for variant, delta, kind, label in CLAIMS:
+    for variant, delta, kind, label in claims(envs):
         if kind != "small":
             continue
         cells = [f"±{Z * se(delta, [cv[(b, e, 'max')] for e in envs], n):.0%}" for b, n in options]

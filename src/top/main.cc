@@ -59,8 +59,9 @@ struct ConfigOptions {
                    "walker2d, ant, inverted_pendulum)");
     cmd.add_option("--variant", variant,
                    "agent variant, read from configs/td3/NAME.yaml (td3_ori, bfp12_ts1, ...)");
-    cmd.add_option("--hw", hw,
-                   "accelerator, read from configs/hw/NAME.yaml (default, u50/td3lite, ...)");
+    cmd.add_option(
+        "--hw", hw,
+        "accelerator, read from configs/hw/NAME.yaml (u50/td3lite, u50/base, literal, ...)");
     cmd.add_option("--set", sets, "override any config key: --set env.max_episode_steps=200")
         ->type_name("KEY=VALUE");
   }
