@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,10 +23,26 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Cell {
-  std::vector<double> values;  // one learning performance per seed
-  std::vector<double> finals;  // one final performance per seed (when its eval.csv has one)
-  std::vector<std::string> seeds;
+  struct Run {
+    int64_t seed;  // k of the run's directory seed<k>
+    double value;  // its learning performance
+    double final;  // its final performance; NaN when its eval.csv has none
+  };
+  std::vector<Run> runs;
+  // After finish(): the runs by seed, and their learning and (finite) final performances in that
+  // order. The order is the directories' names, not the order a file system lists them in, so a
+  // report's resamples, hence its intervals, are the same on every machine.
+  std::vector<double> values, finals;
   int64_t steps = 0;
+  void finish() {
+    std::sort(runs.begin(), runs.end(), [](const Run& a, const Run& b) { return a.seed < b.seed; });
+    values.clear();
+    finals.clear();
+    for (const Run& r : runs) {
+      values.push_back(r.value);
+      if (std::isfinite(r.final)) finals.push_back(r.final);
+    }
+  }
   double mean() const {
     double s = 0;
     for (double v : values) s += v;
@@ -39,6 +56,21 @@ struct Cell {
     return std::sqrt(s / (values.size() - 1));
   }
 };
+
+// A robot's two arms with the seeds paired: the learning performances of the seeds both cells
+// have, in seed order.
+stats::Arms paired_arms(const Cell& variant, const Cell& base) {
+  stats::Arms arms;
+  auto b = base.runs.begin();
+  for (const Cell::Run& v : variant.runs) {
+    while (b != base.runs.end() && b->seed < v.seed) ++b;
+    if (b != base.runs.end() && b->seed == v.seed) {
+      arms.variant.push_back(v.value);
+      arms.base.push_back(b->value);
+    }
+  }
+  return arms;
+}
 
 std::string number(double v, const char* format = "%.1f") {
   if (!std::isfinite(v)) return "–";
@@ -102,12 +134,17 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
       std::to_string(stats::kMinSeeds) +
       " seeds (below that a percentile-bootstrap interval covers far less than 95%: about 60% "
       "at 2 seeds for normal values, 85% at 5; an arm with fewer shows its mean alone). "
-      "\"paper in CI\": whether the paper's change lies in the interval.\n\n"
+      "\"paper in CI\": whether the paper's change lies in the interval. Paired: the same "
+      "change over the seeds both arms have, each resample drawing a seed for both of its runs "
+      "(a sweep's runs of one seed share their random start transitions, and their initial "
+      "weights where the networks have the same shapes); a secondary analysis beside the "
+      "unpaired one, which is the verdict.\n\n"
       "| env | variant | seeds | learning perf. [95% CI] | final perf. [95% CI] "
-      "| change [95% CI] | paper | paper in CI | verdict |\n"
-      "|---|---|---:|---|---|---|---:|---|---|\n";
+      "| change [95% CI] | paper | paper in CI | verdict | paired (seeds) [95% CI] "
+      "| paired verdict |\n"
+      "|---|---|---:|---|---|---|---:|---|---|---|---|\n";
   auto csv_number = [](double v) { return std::isfinite(v) ? number(v, "%.6g") : std::string(); };
-  std::map<std::string, std::vector<stats::Arms>> arms;  // per variant, over robots
+  std::map<std::string, std::vector<stats::Arms>> arms, paired;  // per variant, over robots
   std::map<std::string, std::vector<double>> paper_changes;
   for (const std::string& env : env::env_names()) {
     if (!t["paper"][env].IsDefined()) continue;
@@ -142,12 +179,26 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
                csv_number(change.high) + "," + csv_number(paper) + "," +
                (change.known() ? (change.contains(paper) ? "yes" : "no") : "") + "," +
                stats::to_string(verdict);
+        const stats::Arms pairs = paired_arms(c, base->second);
+        const stats::Interval paired_change =
+            stats::bootstrap_change_paired({pairs}, stats::seed_of(key + "/paired"));
+        const double paired_measured =
+            stats::change_pct(stats::mean(pairs.variant), stats::mean(pairs.base));
+        const stats::Verdict paired_verdict = stats::verdict(paired_change, paper);
+        row += " " + number(paired_measured, "%+.1f") + "% (" + std::to_string(pairs.base.size()) +
+               ") " + interval(paired_change, "%+.1f") + " | " + stats::to_string(paired_verdict) +
+               " |";
+        tail += "," + std::to_string(pairs.base.size()) + "," + csv_number(paired_measured) + "," +
+                csv_number(paired_change.low) + "," + csv_number(paired_change.high) + "," +
+                stats::to_string(paired_verdict);
         if (std::isfinite(paper)) {
           arms[v].push_back(a);
+          paired[v].push_back(pairs);
           paper_changes[v].push_back(paper);
         }
       } else {
-        row += " | | | |";
+        row += " | | | | | |";
+        tail += ",,,,,";
       }
       md += row + "\n";
       *csv += table + "," + env + "," + v + "," + std::to_string(c.values.size()) + "," +
@@ -159,8 +210,9 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
   md +=
       "\nPer variant, the change averaged over the robots that have both arms, beside the "
       "paper's average over the same robots:\n\n"
-      "| variant | robots | change [95% CI] | paper | paper in CI | verdict |\n"
-      "|---|---:|---|---:|---|---|\n";
+      "| variant | robots | change [95% CI] | paper | paper in CI | verdict "
+      "| paired [95% CI] | paired verdict |\n"
+      "|---|---:|---|---:|---|---|---|---|\n";
   for (const std::string& v : columns) {
     const auto a = arms.find(v);
     if (a == arms.end()) continue;
@@ -173,14 +225,27 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
     const double paper = stats::mean(paper_changes[v]);
     const stats::Verdict verdict = stats::verdict(change, paper);
     const std::string in = change.known() ? (change.contains(paper) ? "yes" : "no") : "";
+    const std::vector<stats::Arms>& pairs = paired[v];
+    std::vector<double> paired_measured;
+    size_t paired_seeds = 0;
+    for (const stats::Arms& arm : pairs) {
+      paired_measured.push_back(stats::change_pct(stats::mean(arm.variant), stats::mean(arm.base)));
+      paired_seeds += arm.base.size();
+    }
+    const stats::Interval paired_change =
+        stats::bootstrap_change_paired(pairs, stats::seed_of(key + "/paired"));
+    const stats::Verdict paired_verdict = stats::verdict(paired_change, paper);
     md += "| " + v + " | " + std::to_string(a->second.size()) + " | " +
           number(stats::mean(measured), "%+.1f") + "% " + interval(change, "%+.1f") + " | " +
           number(paper, "%+.1f") + "% | " + (in.empty() ? "–" : in) + " | " +
-          stats::to_string(verdict) + " |\n";
+          stats::to_string(verdict) + " | " + number(stats::mean(paired_measured), "%+.1f") + "% " +
+          interval(paired_change, "%+.1f") + " | " + stats::to_string(paired_verdict) + " |\n";
     *csv += table + ",average," + v + "," + std::to_string(a->second.size()) + ",,,,,,," +
             csv_number(stats::mean(measured)) + "," + csv_number(change.low) + "," +
             csv_number(change.high) + "," + csv_number(paper) + "," + in + "," +
-            stats::to_string(verdict) + "\n";
+            stats::to_string(verdict) + "," + std::to_string(paired_seeds) + "," +
+            csv_number(stats::mean(paired_measured)) + "," + csv_number(paired_change.low) + "," +
+            csv_number(paired_change.high) + "," + stats::to_string(paired_verdict) + "\n";
   }
   return md;
 }
@@ -201,7 +266,10 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     const std::string seed = run.filename().string();
     const std::string variant = run.parent_path().filename().string();
     const std::string env = run.parent_path().parent_path().filename().string();
-    if (seed.rfind("seed", 0) != 0) continue;  // not a sweep's layout
+    if (seed.size() <= 4 || seed.size() > 22 || seed.rfind("seed", 0) != 0 ||
+        seed.find_first_not_of("0123456789", 4) != std::string::npos) {
+      continue;  // not a sweep's layout
+    }
     std::ifstream in(e.path());
     nlohmann::json s;
     try {
@@ -211,11 +279,13 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     }
     if (s.value("env", "") != env || !s["learning_performance"].is_number()) continue;
     Cell& c = results[env][variant];
-    c.values.push_back(s["learning_performance"].get<double>());
-    if (const double f = final_performance(run); std::isfinite(f)) c.finals.push_back(f);
-    c.seeds.push_back(seed);
+    c.runs.push_back({std::stoll(seed.substr(4)), s["learning_performance"].get<double>(),
+                      final_performance(run)});
     c.steps = std::max<int64_t>(c.steps, s.value("steps", int64_t{0}));
     ++out.runs;
+  }
+  for (auto& [env, cells] : results) {
+    for (auto& [variant, c] : cells) c.finish();
   }
 
   YAML::Node paper;
@@ -242,7 +312,8 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     std::string csv = "table,env,variant,source,seeds,steps,mean,std,change_pct\n";
     std::string stats_csv =
         "table,env,variant,seeds,mean,ci_low,ci_high,final_mean,final_ci_low,final_ci_high,"
-        "change_pct,change_ci_low,change_ci_high,paper_change_pct,paper_in_interval,verdict\n";
+        "change_pct,change_ci_low,change_ci_high,paper_change_pct,paper_in_interval,verdict,"
+        "paired_seeds,paired_change_pct,paired_ci_low,paired_ci_high,paired_verdict\n";
     md += "| env | source |";
     for (const std::string& c : columns) md += " " + c + " |";
     md += "\n|---|---|";

@@ -7,8 +7,10 @@
 // results: missing cells are "–", and every run counted is listed in the CSV. Below the table,
 // its statistics (top/statistics.h): per cell the learning and final performance (the mean of
 // the last 5 evaluations) with 95% bootstrap intervals over seeds, the change against TD3-ori
-// with its interval, and the verdict on the paper's change (agrees, contradicts, inconclusive);
-// per variant the same for the change averaged over robots.
+// with its interval, and the verdict on the paper's change (agrees, contradicts, inconclusive),
+// and beside them the same change with the seeds paired (a secondary analysis); per variant the
+// same for the change averaged over robots. Runs are taken in seed order, so the intervals do
+// not depend on the order a file system lists directories in.
 // Writes DIR/<table>.md, DIR/<table>.csv and DIR/<table>_stats.csv for each table.
 
 #include <string>

@@ -32,6 +32,26 @@ Interval percentiles(std::vector<double> v) {
 
 constexpr Interval kUnknown{NAN, NAN};
 
+// The 95% percentile interval of `resamples` resamples of the change averaged over the robots of
+// `arms`, one robot's resampled change drawn by `resampled_change(arm, rng)`; unknown without
+// robots, or when a resample's baseline mean is 0.
+template <class ResampledChange>
+Interval average_change_interval(const std::vector<Arms>& arms, uint64_t seed, int resamples,
+                                 const ResampledChange& resampled_change) {
+  if (arms.empty()) return kUnknown;
+  numerics::Rng rng(seed);
+  std::vector<double> changes(static_cast<size_t>(resamples));
+  for (double& c : changes) {
+    double sum = 0;
+    for (const Arms& a : arms) sum += resampled_change(a, rng);
+    c = sum / static_cast<double>(arms.size());
+  }
+  if (std::any_of(changes.begin(), changes.end(), [](double c) { return std::isnan(c); })) {
+    return kUnknown;
+  }
+  return percentiles(std::move(changes));
+}
+
 }  // namespace
 
 bool Interval::known() const {
@@ -63,24 +83,29 @@ Interval bootstrap_mean(const std::vector<double>& x, uint64_t seed, int resampl
 }
 
 Interval bootstrap_change(const std::vector<Arms>& arms, uint64_t seed, int resamples) {
-  if (arms.empty()) return kUnknown;
   for (const Arms& a : arms) {
     if (a.variant.size() < kMinSeeds || a.base.size() < kMinSeeds) return kUnknown;
   }
-  numerics::Rng rng(seed);
-  std::vector<double> changes(static_cast<size_t>(resamples));
-  for (double& c : changes) {
-    double sum = 0;
-    for (const Arms& a : arms) {
-      const double v = resampled_mean(a.variant, rng);
-      sum += change_pct(v, resampled_mean(a.base, rng));
+  return average_change_interval(arms, seed, resamples, [](const Arms& a, numerics::Rng& rng) {
+    const double v = resampled_mean(a.variant, rng);
+    return change_pct(v, resampled_mean(a.base, rng));
+  });
+}
+
+Interval bootstrap_change_paired(const std::vector<Arms>& arms, uint64_t seed, int resamples) {
+  for (const Arms& a : arms) {
+    if (a.variant.size() != a.base.size() || a.base.size() < kMinSeeds) return kUnknown;
+  }
+  return average_change_interval(arms, seed, resamples, [](const Arms& a, numerics::Rng& rng) {
+    const size_t n = a.base.size();
+    double variant = 0, base = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const auto k = static_cast<size_t>(rng.uniform() * static_cast<double>(n));
+      variant += a.variant[k];
+      base += a.base[k];
     }
-    c = sum / static_cast<double>(arms.size());
-  }
-  if (std::any_of(changes.begin(), changes.end(), [](double c) { return std::isnan(c); })) {
-    return kUnknown;  // a resampled baseline of 0
-  }
-  return percentiles(std::move(changes));
+    return change_pct(variant / static_cast<double>(n), base / static_cast<double>(n));
+  });
 }
 
 Verdict verdict(const Interval& change, double paper) {

@@ -42,9 +42,18 @@ struct Arms {
 
 // The 95% interval of the change of the mean, change_pct(mean(variant), mean(base)), averaged
 // over the robots of `arms` (one robot: its change). Each resample draws every arm of every robot
-// independently with replacement (the seeds of two variants are not paired: each run is its own
-// experiment), so the interval of the average carries every robot's spread.
+// independently with replacement (unpaired: nothing is assumed of how a variant's seeds relate to
+// TD3-ori's), so the interval of the average carries every robot's spread.
 Interval bootstrap_change(const std::vector<Arms>& arms, uint64_t seed, int resamples = kResamples);
+
+// The same interval with the seeds paired: variant[i] and base[i] of a robot are one seed's two
+// runs (in a sweep they share their random start transitions, and their initial weights where
+// the networks have the same shapes), and each resample draws a robot's seed indices once, for
+// both arms. Where the arms move together over seeds the interval is narrower than the unpaired
+// one; where they do not, about as wide. Unknown unless every robot's arms have the same size,
+// at least kMinSeeds.
+Interval bootstrap_change_paired(const std::vector<Arms>& arms, uint64_t seed,
+                                 int resamples = kResamples);
 
 // Whether an interval of a measured change supports the paper's change `paper`: it lies wholly on
 // the paper's side of zero (agrees), wholly on the other side (contradicts), or holds zero or is

@@ -9,8 +9,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "cli/run_results.h"
+#include "top/statistics.h"
 
 namespace td3sim {
 namespace {
@@ -245,8 +249,10 @@ TEST(Report, TablesFromRunsBesideThePaper) {
   const std::string stats_csv = read(out / "table2_stats.csv");
   const size_t average = stats_csv.find("table2,average,bfp12,1,,,,,,,-60,");
   ASSERT_NE(average, std::string::npos) << stats_csv;
-  EXPECT_EQ(stats_csv.find(",-19.005,no,agrees\n", average) + 18, stats_csv.find('\n', average))
-      << stats_csv;
+  // ... and beside it the paired change over the 5 seeds both arms have, which agrees too.
+  const size_t paired = stats_csv.find(",-19.005,no,agrees,5,-60,", average);
+  EXPECT_LT(paired, stats_csv.find('\n', average)) << stats_csv;
+  EXPECT_EQ(stats_csv.substr(stats_csv.find('\n', average) - 7, 7), ",agrees") << stats_csv;
   EXPECT_EQ(run("report /nonexistent/runs"), 2);
   // Tables III and IV come with every report: the five U50 designs through the model, one CSV
   // row per cell (docs/calibration.md and its test hold the values).
@@ -274,6 +280,54 @@ TEST(Report, TablesFromRunsBesideThePaper) {
   }
   EXPECT_NE(read(out / "table3.md").find("| PEs; their peak FIPS"), std::string::npos);
   EXPECT_NE(read(out / "table4.md").find("| fits the Alveo U50 | yes | yes |"), std::string::npos);
+}
+
+// The report takes a cell's runs in seed order (seed2 before seed10), whatever order the file
+// system lists them in, so its intervals are the same on every machine; and it pairs a variant's
+// seeds with TD3-ori's by name.
+TEST(Report, IntervalsFollowSeedOrderAndPairBySeed) {
+  const fs::path runs = fresh("report_order_runs"), out = fresh("report_order_out");
+  auto fake_run = [&](const std::string& variant, int seed, double performance) {
+    const fs::path dir = runs / "hopper" / variant / ("seed" + std::to_string(seed));
+    fs::create_directories(dir);
+    std::ofstream(dir / "summary.json")
+        << nlohmann::json{{"env", "hopper"}, {"learning_performance", performance}, {"steps", 300}};
+  };
+  // Created out of order; numerically, seeds 0, 1, 2, 3, 10 hold 100, 250, 130, 90, 400.
+  const std::vector<std::pair<int, double>> ori = {
+      {10, 400}, {2, 130}, {0, 100}, {3, 90}, {1, 250}};
+  for (const auto& [seed, value] : ori) fake_run("td3_ori", seed, value);
+  for (const int seed : {4, 10, 3, 2, 1, 0}) fake_run("bfp12", seed, 0.5 * (seed + 1) * 100);
+  ASSERT_EQ(run("report " + runs.string() + " --out " + out.string()), 0);
+  const stats::Interval expected =
+      stats::bootstrap_mean({100, 250, 130, 90, 400}, stats::seed_of("table1/hopper/td3_ori"));
+  char prefix[160];
+  std::snprintf(prefix, sizeof prefix, "table1,hopper,td3_ori,5,194,%.6g,%.6g,", expected.low,
+                expected.high);
+  const std::string stats_csv = read(out / "table1_stats.csv");
+  EXPECT_NE(stats_csv.find(prefix), std::string::npos) << prefix << "\n" << stats_csv;
+  // BFP12's seed 4 has no TD3-ori run: 5 pairs, of 6 BFP12 seeds.
+  const auto fields = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    for (const char c : line) {
+      if (c == ',') {
+        out.emplace_back();
+      } else {
+        out.back().push_back(c);
+      }
+    }
+    return out;
+  };
+  const std::vector<std::string> header = fields(stats_csv.substr(0, stats_csv.find('\n')));
+  const size_t column =
+      static_cast<size_t>(std::find(header.begin(), header.end(), "paired_seeds") - header.begin());
+  ASSERT_LT(column, header.size());
+  const size_t bfp12 = stats_csv.find("table1,hopper,bfp12,6,");
+  ASSERT_NE(bfp12, std::string::npos) << stats_csv;
+  const std::vector<std::string> row =
+      fields(stats_csv.substr(bfp12, stats_csv.find('\n', bfp12) - bfp12));
+  ASSERT_EQ(row.size(), header.size());
+  EXPECT_EQ(row[column], "5");
 }
 
 // Table III's CPU baseline can include the PyTorch peer, measured on this machine by the

@@ -110,5 +110,53 @@ TEST(Statistics, ChangeIntervalsAndVerdicts) {
   EXPECT_FALSE(bootstrap_change({separated, few}, 1).known()) << "every robot needs both arms";
 }
 
+TEST(Statistics, PairedChangeDrawsEachSeedForBothArms) {
+  // A variant at exactly 0.8 of TD3-ori on every seed: each paired resample's change is −20%,
+  // whatever seeds it draws, while the unpaired interval carries both arms' spread.
+  const std::vector<double> base = normal_sample(10, 100, 30, 11);
+  std::vector<double> scaled;
+  for (double v : base) scaled.push_back(0.8 * v);
+  const Arms proportional{scaled, base};
+  const Interval paired = bootstrap_change_paired({proportional}, 12);
+  ASSERT_TRUE(paired.known());
+  EXPECT_NEAR(paired.low, -20.0, 1e-9);
+  EXPECT_NEAR(paired.high, -20.0, 1e-9);
+  const Interval unpaired = bootstrap_change({proportional}, 12);
+  EXPECT_GT(unpaired.high - unpaired.low, 20.0) << unpaired.low << " " << unpaired.high;
+  EXPECT_TRUE(unpaired.contains(-20.0));
+
+  // Independent arms: pairing has nothing to use, and the paired interval is about as wide as
+  // the unpaired one (the same variance of the difference of means), over 100 samples.
+  double ratio = 0;
+  for (uint64_t k = 0; k < 100; ++k) {
+    const Arms independent{normal_sample(10, 90, 20, 200 + k), normal_sample(10, 100, 20, 400 + k)};
+    const Interval p = bootstrap_change_paired({independent}, k, 2000);
+    const Interval u = bootstrap_change({independent}, k, 2000);
+    ratio += (p.high - p.low) / (u.high - u.low) / 100;
+  }
+  EXPECT_NEAR(ratio, 1.0, 0.08);
+
+  // Correlated arms (a seed's two runs share most of their spread): narrower than unpaired.
+  std::vector<double> near;
+  const std::vector<double> noise = normal_sample(10, 0, 3, 13);
+  for (size_t i = 0; i < base.size(); ++i) near.push_back(0.9 * base[i] + noise[i]);
+  const Arms correlated{near, base};
+  const Interval p = bootstrap_change_paired({correlated}, 14),
+                 u = bootstrap_change({correlated}, 14);
+  EXPECT_LT(p.high - p.low, 0.5 * (u.high - u.low));
+  EXPECT_TRUE(p.contains(change_pct(mean(near), mean(base))));
+
+  // Pairs need arms of one size, at least kMinSeeds, on every robot.
+  EXPECT_FALSE(bootstrap_change_paired({Arms{normal_sample(9, 90, 20, 1), base}}, 1).known());
+  EXPECT_FALSE(bootstrap_change_paired({Arms{{1, 2, 3, 4}, {1, 2, 3, 4}}}, 1).known());
+  EXPECT_FALSE(bootstrap_change_paired({}, 1).known());
+  EXPECT_FALSE(
+      bootstrap_change_paired({proportional, Arms{{1, 2, 3, 4}, {1, 2, 3, 4}}}, 1).known());
+  // Deterministic: the same arms and seed give the same interval.
+  const Interval again = bootstrap_change_paired({correlated}, 14);
+  EXPECT_EQ(again.low, p.low);
+  EXPECT_EQ(again.high, p.high);
+}
+
 }  // namespace
 }  // namespace td3sim::stats
