@@ -204,13 +204,20 @@ TEST(Sweep, EpisodeBudgetEndsRunsAndGrowsBitForBit) {
 
 // The report: mean ± sample std over seeds, the change against TD3-ori, the paper beside; and
 // the transcribed paper values reproduce the paper's own "average loss" row of Table II.
+// A finished Hopper run of 300 steps as a sweep leaves it: RUNS/hopper/VARIANT/seedK/summary.json.
+fs::path write_hopper_run(const fs::path& runs, const std::string& variant, int seed,
+                          double performance) {
+  const fs::path dir = runs / "hopper" / variant / ("seed" + std::to_string(seed));
+  fs::create_directories(dir);
+  std::ofstream(dir / "summary.json")
+      << nlohmann::json{{"env", "hopper"}, {"learning_performance", performance}, {"steps", 300}};
+  return dir;
+}
+
 TEST(Report, TablesFromRunsBesideThePaper) {
   const fs::path runs = fresh("report_runs"), out = fresh("report_out");
   auto fake_run = [&](const std::string& variant, int seed, double performance) {
-    const fs::path dir = runs / "hopper" / variant / ("seed" + std::to_string(seed));
-    fs::create_directories(dir);
-    std::ofstream(dir / "summary.json")
-        << nlohmann::json{{"env", "hopper"}, {"learning_performance", performance}, {"steps", 300}};
+    const fs::path dir = write_hopper_run(runs, variant, seed, performance);
     // Six evaluations: the final performance is the mean of the last five, 90.
     std::ofstream(dir / "eval.csv") << "step,mean_return,std_return\n0,1000,0\n100,70,0\n"
                                        "200,80,0\n300,90,0\n400,100,0\n500,110,0\n";
@@ -288,10 +295,7 @@ TEST(Report, TablesFromRunsBesideThePaper) {
 TEST(Report, IntervalsFollowSeedOrderAndPairBySeed) {
   const fs::path runs = fresh("report_order_runs"), out = fresh("report_order_out");
   auto fake_run = [&](const std::string& variant, int seed, double performance) {
-    const fs::path dir = runs / "hopper" / variant / ("seed" + std::to_string(seed));
-    fs::create_directories(dir);
-    std::ofstream(dir / "summary.json")
-        << nlohmann::json{{"env", "hopper"}, {"learning_performance", performance}, {"steps", 300}};
+    write_hopper_run(runs, variant, seed, performance);
   };
   // Created out of order; numerically, seeds 0, 1, 2, 3, 10 hold 100, 250, 130, 90, 400.
   const std::vector<std::pair<int, double>> ori = {
