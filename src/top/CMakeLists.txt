@@ -30,7 +30,7 @@ add_library(td3sim_top
 target_include_directories(td3sim_top PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(td3sim_top
   PUBLIC td3sim_config td3sim_env td3sim_pcie td3sim_td3 td3sim_modules td3sim_npy nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp td3sim_options)
+  PRIVATE yaml-cpp spdlog::spdlog td3sim_options)
 
 add_executable(td3sim main.cc)
 target_link_libraries(td3sim PRIVATE td3sim_top mujoco::mujoco spdlog::spdlog CLI11::CLI11 PkgConfig::SystemC

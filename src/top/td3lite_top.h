@@ -91,6 +91,8 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   // elapsed time (overlapped).
   double seconds(const IterationTime& t) const;
   const modules::ClockDomain& clock() const { return clock_; }
+  // The overlapped flow: training may still run when the host's calls return (until a fence).
+  bool overlapped() const { return controller_.flow() == modules::Flow::overlapped; }
 
   const IterationTime& training_total() const { return training_total_; }
   int64_t training_iterations() const { return training_iterations_; }

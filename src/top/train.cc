@@ -10,6 +10,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <spdlog/spdlog.h>
 
 #include "td3/agent.h"
 #include "top/checkpoint.h"
@@ -81,6 +82,7 @@ bool Trainer::loop(const TrainOptions& options) {
     obs_ = to_float(env_->reset(config_.seed));
     evaluate();
   }
+  mark_drained();
   const auto start = std::chrono::steady_clock::now();
   const int64_t first_step = step_;
   first_episode_ = episode_;
@@ -105,6 +107,7 @@ bool Trainer::loop(const TrainOptions& options) {
         !budget_spent()) {
       save_checkpoint();
     }
+    if (fences_at(step_) && !budget_spent()) mark_drained();
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_progress).count() >=
         config_.run.progress_seconds) {
@@ -116,7 +119,14 @@ bool Trainer::loop(const TrainOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   show_progress(seconds, step_ - first_step);
   std::fputc('\n', stderr);
-  save_checkpoint();
+  if (in_flight() && !fences_at(step_)) {
+    spdlog::info("checkpoint at step {}, the last step where the accelerator was idle (hw.flow: "
+                 "overlapped); a resume recomputes the {} steps since, bit for bit",
+                 drained_->step, step_ - drained_->step);
+    write_checkpoint(*drained_);
+  } else {
+    save_checkpoint();
+  }
   write_summary(seconds, step_ - first_step);
   return budget_spent();
 }

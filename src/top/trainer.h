@@ -102,7 +102,40 @@ class Trainer {
 
   std::vector<const char*> csv_files() const;
 
-  void save_checkpoint();
+  // What a checkpoint holds, taken in memory: the manifest's state and every array but the
+  // replay buffer's, which stays in the live buffer. `kept` holds the rows of the slots the next
+  // `protect` stores will overwrite, as they were, so that the buffer of the moment of the
+  // snapshot can still be written after them.
+  struct Snapshot {
+    template <class T>
+    struct Array {
+      std::string name;
+      std::vector<int64_t> shape;
+      std::vector<T> values;
+    };
+    nlohmann::json state;
+    std::vector<Array<float>> floats;
+    std::vector<Array<double>> doubles;
+    int64_t step = 0, replay_size = 0;
+    std::vector<std::pair<int, std::vector<float>>> kept;  // slot → packed transition
+  };
+  Snapshot capture(int64_t protect);
+  // Copies one slot's transition (packed as td3::pack_transition) out of or into the buffer.
+  static void rows(td3::ReplayBuffer& rb, int slot, float* packed, bool to_buffer);
+  void write_checkpoint(const Snapshot& s);
+  // A checkpoint of the run as it is now.
+  void save_checkpoint() { write_checkpoint(capture(0)); }
+
+  // The overlapped flow keeps training in flight across the host's steps, and the accelerator's
+  // timeline of an iteration depends on what is still running from the one before. Only where
+  // the host waits for the accelerator anyway (a fence at an evaluation or checkpoint step) is
+  // its state the whole state, so a checkpoint there resumes bit for bit; `drained_` is the
+  // latest such point, and a stop between two of them writes it (the resume recomputes the
+  // steps since). The sequential flow and the golden agent have nothing in flight at any step.
+  bool in_flight() const;
+  bool fences_at(int64_t step) const;  // an evaluation or checkpoint step: the host waits there
+  void mark_drained();                 // a snapshot of now as `drained_` (after a fence)
+  std::unique_ptr<Snapshot> drained_;
 
   static std::vector<std::pair<std::string, std::vector<double>*>> env_vectors(env::EnvState& es);
 

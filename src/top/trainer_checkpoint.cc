@@ -1,7 +1,9 @@
 // The trainer's checkpoints: what a run directory's checkpoint/ holds (checkpoint.h's format),
 // and a resume that verifies all of it before it writes anything.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "top/files.h"
 #include "top/run_dir.h"
@@ -27,30 +29,35 @@ std::vector<const char*> Trainer::csv_files() const {
   return files;
 }
 
-void Trainer::save_checkpoint() {
-  port_->fence();
-  // The rows the checkpoint counts must be on disk before it is.
-  for (const char* f : csv_files()) fsync_file((dir_ / f).string());
-  CheckpointWriter w(dir_.string());
-  for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
+Trainer::Snapshot Trainer::capture(int64_t protect) {
+  port_->fence();  // what is in flight takes effect on the agent first
+  Trainer& self = *this;
+  Snapshot s;
+  s.step = step_;
+  self.for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
     for (const Matrix& x : matrices(d)) {
-      w.add(name + x.suffix, x.m->data(), {x.m->rows(), x.m->cols()});
+      s.floats.push_back({name + x.suffix, {x.m->rows(), x.m->cols()},
+                          std::vector<float>(x.m->data(), x.m->data() + x.m->size())});
     }
   });
-  td3::ReplayBuffer& rb = agent_.replay();
-  const int64_t n = rb.size();
-  w.add("replay_s", rb.s().data(), {n, rb.obs_dim()});
-  w.add("replay_a", rb.a().data(), {n, rb.act_dim()});
-  w.add("replay_r", rb.r().data(), {n, 1});
-  w.add("replay_s2", rb.s2().data(), {n, rb.obs_dim()});
-  w.add("replay_terminated", rb.terminated().data(), {n, 1});
-  w.add("obs", obs_.data(), {static_cast<int64_t>(obs_.size())});
+  s.floats.push_back({"obs", {static_cast<int64_t>(obs_.size())}, obs_});
   env::EnvState es = env_->save_state();
   for (const auto& [name, v] : env_vectors(es)) {
-    w.add(name, v->data(), {static_cast<int64_t>(v->size())});
+    s.doubles.push_back({name, {static_cast<int64_t>(v->size())}, *v});
   }
 
-  json m;
+  td3::ReplayBuffer& rb = self.agent_.replay();
+  s.replay_size = rb.size();
+  const int width = static_cast<int>(td3::transition_words(rb.obs_dim(), rb.act_dim()));
+  for (int64_t i = 0; i < std::min<int64_t>(protect, rb.capacity()); ++i) {
+    const int slot = static_cast<int>((rb.next() + i) % rb.capacity());
+    if (slot >= rb.size()) continue;  // empty now: no row of the snapshot's buffer is there
+    std::vector<float> row(width);
+    rows(rb, slot, row.data(), /*to_buffer=*/false);
+    s.kept.emplace_back(slot, std::move(row));
+  }
+
+  json& m = s.state;
   m["step"] = step_;
   m["episode"] = episode_;
   m["episode_return"] = episode_return_;
@@ -70,12 +77,83 @@ void Trainer::save_checkpoint() {
                 {"critic_steps", agent_.critic_steps()},
                 {"replay_size", rb.size()},
                 {"replay_next", rb.next()},
-                {"rounding_rng", agent_.rounding_rng().state()}};
-  for (td3::RandomSource* r : agent_.random_sources())
+                {"rounding_rng", self.agent_.rounding_rng().state()}};
+  for (td3::RandomSource* r : self.agent_.random_sources())
     m["agent"]["random_sources"].push_back(r->save());
   m["env"] = {
       {"time", es.time}, {"x_last", es.x_last}, {"episode_step", es.episode_step}, {"rng", es.rng}};
-  w.commit(m);
+  return s;
+}
+
+void Trainer::rows(td3::ReplayBuffer& rb, int slot, float* packed, bool to_buffer) {
+  const int o = rb.obs_dim(), a = rb.act_dim();
+  const std::pair<float*, int> fields[] = {{rb.s().data() + int64_t{slot} * o, o},
+                                           {rb.a().data() + int64_t{slot} * a, a},
+                                           {rb.r().data() + slot, 1},
+                                           {rb.s2().data() + int64_t{slot} * o, o},
+                                           {rb.terminated().data() + slot, 1}};
+  for (const auto& [field, n] : fields) {
+    if (to_buffer) {
+      std::copy(packed, packed + n, field);
+    } else {
+      std::copy(field, field + n, packed);
+    }
+    packed += n;
+  }
+}
+
+void Trainer::write_checkpoint(const Snapshot& s) {
+  port_->fence();  // no store may still be on its way into the buffer
+  // The rows the checkpoint counts must be on disk before it is.
+  for (const char* f : csv_files()) fsync_file((dir_ / f).string());
+  CheckpointWriter w(dir_.string());
+  for (const auto& x : s.floats) w.add(x.name, x.values.data(), x.shape);
+  for (const auto& x : s.doubles) w.add(x.name, x.values.data(), x.shape);
+
+  // The replay buffer as the snapshot saw it: its kept rows go back into their slots while the
+  // buffer is written, and the rows stored since come back after (also when a write fails).
+  td3::ReplayBuffer& rb = agent_.replay();
+  std::vector<std::pair<int, std::vector<float>>> swapped = s.kept;
+  auto swap_kept = [&] {
+    std::vector<float> now(swapped.empty() ? 0 : swapped.front().second.size());
+    for (auto& [slot, row] : swapped) {
+      rows(rb, slot, now.data(), /*to_buffer=*/false);
+      rows(rb, slot, row.data(), /*to_buffer=*/true);
+      row.swap(now);
+    }
+  };
+  struct Restore {
+    std::function<void()> fn;
+    ~Restore() { fn(); }
+  };
+  swap_kept();
+  {
+    Restore back{swap_kept};
+    const int64_t n = s.replay_size;
+    w.add("replay_s", rb.s().data(), {n, rb.obs_dim()});
+    w.add("replay_a", rb.a().data(), {n, rb.act_dim()});
+    w.add("replay_r", rb.r().data(), {n, 1});
+    w.add("replay_s2", rb.s2().data(), {n, rb.obs_dim()});
+    w.add("replay_terminated", rb.terminated().data(), {n, 1});
+  }
+  w.commit(s.state);
+}
+
+bool Trainer::in_flight() const { return top_ && top_->overlapped(); }
+
+bool Trainer::fences_at(int64_t step) const {
+  const int64_t ck = config_.run.checkpoint_every;
+  return step % config_.run.eval_every == 0 || (ck > 0 && step % ck == 0);
+}
+
+void Trainer::mark_drained() {
+  if (!in_flight()) return;
+  // Every step stores one transition, so until the next fence at most that many slots change.
+  int64_t next = (step_ / config_.run.eval_every + 1) * config_.run.eval_every;
+  if (const int64_t ck = config_.run.checkpoint_every; ck > 0) {
+    next = std::min(next, (step_ / ck + 1) * ck);
+  }
+  drained_ = std::make_unique<Snapshot>(capture(next - step_));
 }
 
 std::vector<std::pair<std::string, std::vector<double>*>> Trainer::env_vectors(env::EnvState& es) {

@@ -47,8 +47,8 @@ inline std::string read(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// What the learning left must be equal: metrics, evaluations, every checkpointed array and the
-// checkpoint's manifest. `same_model`: both ran the SystemC model, so cycles.csv and the
+// What the learning left must be equal: metrics, evaluations, every checkpointed array, the
+// checkpoint's manifest and the summary. `same_model`: both ran the SystemC model, so cycles.csv and the
 // accelerator's counters must agree too; otherwise those (which only one run has) are left out.
 inline void expect_same_results(const std::filesystem::path& a, const std::filesystem::path& b,
                                 bool same_model = true) {
@@ -75,6 +75,17 @@ inline void expect_same_results(const std::filesystem::path& a, const std::files
     return m;
   };
   EXPECT_EQ(manifest(a), manifest(b));
+  // summary.json, but for the session's own wall time and rate (and the accelerator's figures,
+  // which only the SystemC model's run has).
+  auto summary = [&](const std::filesystem::path& p) {
+    nlohmann::json s = nlohmann::json::parse(read(p / "summary.json"));
+    s.erase("wall_seconds_this_session");
+    s.erase("steps_per_second_this_session");
+    if (!same_model) s.erase("accelerator"), s.erase("model");
+    return s;
+  };
+  EXPECT_EQ(summary(a), summary(b));
+  if (same_model) EXPECT_TRUE(summary(a).contains("accelerator"));
 }
 
 }  // namespace td3sim::testing_support

@@ -78,39 +78,81 @@ TEST(Run, TwoThreadsLearnExactlyWhatOneThreadLearns) {
   }
 }
 
-// The default hardware's overlapped flow: the stop at step 300 falls on an evaluation, where the
-// straight run fences too, so the cycles come out the same as well as the learning.
-TEST(Run, ResumeAfterAPlannedStopIsBitExact) {
-  const fs::path straight = fresh("straight"), split = fresh("split");
-  ASSERT_EQ(run(tiny(straight, 600)), 0);
-  ASSERT_EQ(run(tiny(split, 300)), 0);
-  ASSERT_EQ(run("run --resume " + split.string() + " --steps 600"), 0);
-  expect_same_results(straight, split);
+// A resume after any stop is bit-identical to a run that never stopped, in every model and
+// flow: every file, the accelerator's cycles and figures included. The overlapped flow (the
+// default hardware's) keeps training in flight across the host's steps; a stop between two
+// fences checkpoints the last fence and the resume recomputes the steps since.
+struct Flow {
+  const char* name;
+  const char* options;
+};
+const Flow kFlows[] = {{"overlapped", ""},  // the default hardware, configs/hw/u50/td3lite.yaml
+                       {"sequential", " --set hw.flow=sequential"},
+                       {"functional", " --model functional"}};
+
+class Resume : public testing::TestWithParam<Flow> {};
+
+// The budget ends at step 437, between two evaluations (every 150 steps), and at 300, on one.
+TEST_P(Resume, AfterABudgetStopIsBitExact) {
+  const Flow& flow = GetParam();
+  const fs::path straight = fresh(std::string("straight_") + flow.name);
+  ASSERT_EQ(run(tiny(straight, 600) + flow.options), 0);
+  for (const int stop : {437, 300}) {
+    const fs::path split = fresh(std::string("split_") + flow.name + std::to_string(stop));
+    ASSERT_EQ(run(tiny(split, stop) + flow.options), 0);
+    ASSERT_EQ(run("run --resume " + split.string() + " --steps 600"), 0);
+    SCOPED_TRACE("stopped at " + std::to_string(stop));
+    expect_same_results(straight, split, std::string(flow.name) != "functional");
+  }
   EXPECT_NE(read(straight / "eval.csv"), "") << "non-empty comparison";
 }
 
-TEST(Run, ResumeAfterSigintIsBitExact) {
-  const fs::path straight = fresh("sig_straight"), stopped = fresh("sig_stopped");
+// SIGINT and SIGTERM at an arbitrary step (half way through, by the straight run's time).
+TEST_P(Resume, AfterSigintAndSigtermIsBitExact) {
+  const Flow& flow = GetParam();
   const int steps = 2500;
-  // Stopped at an arbitrary step: the sequential flow (see tiny_sweep).
-  const auto tiny = [](const fs::path& out, int n) {
-    return ::td3sim::tiny(out, n) + " --set hw.flow=sequential";
-  };
-  ASSERT_EQ(run(tiny(straight, steps)), 0);
-  // SIGINT half way through (the straight run's time tells how long the run takes).
+  const fs::path straight = fresh(std::string("sig_straight_") + flow.name);
   const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_EQ(run(tiny(fresh("sig_timing"), steps)), 0);
+  ASSERT_EQ(run(tiny(straight, steps) + flow.options), 0);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  shell("timeout -s INT " + std::to_string(seconds / 2) + " " + TD3SIM_BINARY +
-        " --log-level warn " + tiny(stopped, steps) + " 2>/dev/null");
-  const auto manifest =
-      nlohmann::json::parse(read(stopped / "checkpoint" / "manifest.json"))["state"];
-  ASSERT_LT(manifest["step"].get<int>(), steps) << "the run was not interrupted";
-  ASSERT_GT(manifest["step"].get<int>(), 0);
-  ASSERT_EQ(run("run --resume " + stopped.string()), 0);
-  expect_same_results(straight, stopped);
+  for (const char* signal : {"INT", "TERM"}) {
+    SCOPED_TRACE(std::string("SIG") + signal);
+    const fs::path stopped = fresh(std::string("sig_") + signal + flow.name);
+    EXPECT_EQ(shell("timeout --preserve-status -s " + std::string(signal) + " " + std::to_string(seconds / 2) +
+                    " " + TD3SIM_BINARY + " --log-level warn " + tiny(stopped, steps) +
+                    flow.options + " 2>/dev/null"),
+              130);
+    const auto summary = nlohmann::json::parse(read(stopped / "summary.json"));
+    ASSERT_LT(summary["steps"].get<int>(), steps) << "the run was not interrupted";
+    ASSERT_GT(summary["steps"].get<int>(), 0);
+    ASSERT_EQ(run("run --resume " + stopped.string()), 0);
+    expect_same_results(straight, stopped, std::string(flow.name) != "functional");
+  }
 }
+
+// kill -9 leaves the last periodic checkpoint, taken at a fence, so it resumes bit for bit too.
+TEST_P(Resume, AfterKill9IsBitExact) {
+  const Flow& flow = GetParam();
+  const int steps = 2500;
+  const std::string every = " --set run.checkpoint_every=500";
+  const fs::path straight = fresh(std::string("kill_straight_") + flow.name);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(tiny(straight, steps) + flow.options + every), 0);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const fs::path killed = fresh(std::string("killed_") + flow.name);
+  EXPECT_EQ(shell("timeout --preserve-status -s KILL " + std::to_string(seconds * 0.7) + " " + TD3SIM_BINARY +
+                  " --log-level warn " + tiny(killed, steps) + flow.options + every +
+                  " 2>/dev/null"),
+            128 + 9);
+  ASSERT_FALSE(fs::exists(killed / "summary.json")) << "the run was not killed";
+  ASSERT_EQ(run("run --resume " + killed.string()), 0);
+  expect_same_results(straight, killed, std::string(flow.name) != "functional");
+}
+
+INSTANTIATE_TEST_SUITE_P(Run, Resume, testing::ValuesIn(kFlows),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 // Every variant of the paper's Tables I and II trains (a few iterations, tiny batch) and learns
 // something different from the others.
