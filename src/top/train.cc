@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,7 +11,6 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <spdlog/spdlog.h>
 
 #include "td3/agent.h"
 #include "top/checkpoint.h"
@@ -120,9 +120,10 @@ bool Trainer::loop(const TrainOptions& options) {
   show_progress(seconds, step_ - first_step);
   std::fputc('\n', stderr);
   if (in_flight() && !fences_at(step_)) {
-    spdlog::info("checkpoint at step {}, the last step where the accelerator was idle (hw.flow: "
-                 "overlapped); a resume recomputes the {} steps since, bit for bit",
-                 drained_->step, step_ - drained_->step);
+    spdlog::info(
+        "checkpoint at step {}, the last step where the accelerator was idle (hw.flow: "
+        "overlapped); a resume recomputes the {} steps since, bit for bit",
+        drained_->step, step_ - drained_->step);
     write_checkpoint(*drained_);
   } else {
     save_checkpoint();

@@ -36,7 +36,8 @@ Trainer::Snapshot Trainer::capture(int64_t protect) {
   s.step = step_;
   self.for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
     for (const Matrix& x : matrices(d)) {
-      s.floats.push_back({name + x.suffix, {x.m->rows(), x.m->cols()},
+      s.floats.push_back({name + x.suffix,
+                          {x.m->rows(), x.m->cols()},
                           std::vector<float>(x.m->data(), x.m->data() + x.m->size())});
     }
   });
@@ -139,7 +140,9 @@ void Trainer::write_checkpoint(const Snapshot& s) {
   w.commit(s.state);
 }
 
-bool Trainer::in_flight() const { return top_ && top_->overlapped(); }
+bool Trainer::in_flight() const {
+  return top_ && top_->overlapped();
+}
 
 bool Trainer::fences_at(int64_t step) const {
   const int64_t ck = config_.run.checkpoint_every;

@@ -48,8 +48,9 @@ inline std::string read(const std::filesystem::path& p) {
 }
 
 // What the learning left must be equal: metrics, evaluations, every checkpointed array, the
-// checkpoint's manifest and the summary. `same_model`: both ran the SystemC model, so cycles.csv and the
-// accelerator's counters must agree too; otherwise those (which only one run has) are left out.
+// checkpoint's manifest and the summary. `same_model`: both ran the SystemC model, so cycles.csv
+// and the accelerator's counters must agree too; otherwise those (which only one run has) are left
+// out.
 inline void expect_same_results(const std::filesystem::path& a, const std::filesystem::path& b,
                                 bool same_model = true) {
   for (const char* f : {"metrics.csv", "eval.csv"}) EXPECT_EQ(read(a / f), read(b / f)) << f;

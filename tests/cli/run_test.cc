@@ -119,9 +119,9 @@ TEST_P(Resume, AfterSigintAndSigtermIsBitExact) {
   for (const char* signal : {"INT", "TERM"}) {
     SCOPED_TRACE(std::string("SIG") + signal);
     const fs::path stopped = fresh(std::string("sig_") + signal + flow.name);
-    EXPECT_EQ(shell("timeout --preserve-status -s " + std::string(signal) + " " + std::to_string(seconds / 2) +
-                    " " + TD3SIM_BINARY + " --log-level warn " + tiny(stopped, steps) +
-                    flow.options + " 2>/dev/null"),
+    EXPECT_EQ(shell("timeout --preserve-status -s " + std::string(signal) + " " +
+                    std::to_string(seconds / 2) + " " + TD3SIM_BINARY + " --log-level warn " +
+                    tiny(stopped, steps) + flow.options + " 2>/dev/null"),
               130);
     const auto summary = nlohmann::json::parse(read(stopped / "summary.json"));
     ASSERT_LT(summary["steps"].get<int>(), steps) << "the run was not interrupted";
@@ -142,9 +142,9 @@ TEST_P(Resume, AfterKill9IsBitExact) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const fs::path killed = fresh(std::string("killed_") + flow.name);
-  EXPECT_EQ(shell("timeout --preserve-status -s KILL " + std::to_string(seconds * 0.7) + " " + TD3SIM_BINARY +
-                  " --log-level warn " + tiny(killed, steps) + flow.options + every +
-                  " 2>/dev/null"),
+  EXPECT_EQ(shell("timeout --preserve-status -s KILL " + std::to_string(seconds * 0.7) + " " +
+                  TD3SIM_BINARY + " --log-level warn " + tiny(killed, steps) + flow.options +
+                  every + " 2>/dev/null"),
             128 + 9);
   ASSERT_FALSE(fs::exists(killed / "summary.json")) << "the run was not killed";
   ASSERT_EQ(run("run --resume " + killed.string()), 0);
