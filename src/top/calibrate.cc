@@ -17,6 +17,7 @@
 
 #include "top/estimate_child.h"
 #include "top/files.h"
+#include "top/yaml_file.h"
 
 namespace td3sim {
 
@@ -187,12 +188,7 @@ CalibrationConfig load_calibration(const std::string& path, const CalibrationOve
   if (!overrides.out.empty()) c.out = fs::path(overrides.out).lexically_normal().string();
   c.rows = f.names("rows", {"fips", "power_w", "fips_per_w", "ff", "lut", "bram36", "dsp"});
 
-  YAML::Node paper;
-  try {
-    paper = YAML::LoadFile(c.paper);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(f.where("paper") + ": paper: cannot read " + c.paper + ": " + e.what());
-  }
+  const YAML::Node paper = read_yaml_file(c.paper, "paper tables (" + f.where("paper") + ")");
   std::vector<std::string> columns;
   for (const auto& d : paper["table4"]["variants"]) columns.push_back(d.first.Scalar());
 
@@ -317,11 +313,7 @@ class Calibration {
  public:
   Calibration(const CalibrationConfig& c, const std::string& binary, int jobs)
       : c_(c), binary_(binary), jobs_(std::max(1, jobs)) {
-    try {
-      paper_ = YAML::LoadFile(c.paper);
-    } catch (const YAML::Exception& e) {
-      throw ConfigError(c.path + ": paper: cannot read " + c.paper + ": " + e.what());
-    }
+    paper_ = read_yaml_file(c.paper, "paper tables");
   }
 
   double paper(const std::string& design, const std::string& row) const {

@@ -1,6 +1,8 @@
 #include "top/config_reader.h"
+#include "top/yaml_file.h"
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 
 #include <filesystem>
 #include <fstream>
@@ -57,22 +59,60 @@ void check_tree(const YAML::Node& node, const std::string& name, bool is_file, i
   }
 }
 
+namespace {
+
+// Counts a text's documents and notes where each starts, building nothing.
+struct DocumentStarts : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+}  // namespace
+
 YAML::Node parse_yaml(const std::string& text, const std::string& name, bool is_file) {
-  std::vector<YAML::Node> documents;
+  const auto malformed = [&](const YAML::Mark& mark, const std::string& why) {
+    if (!is_file) return ConfigError(name + ": malformed value '" + printable(text) + "': " + why);
+    return ConfigError(name + ":" + std::to_string(mark.line + 1) + ":" +
+                       std::to_string(mark.column + 1) + ": malformed YAML: " + why);
+  };
+  YAML::Node node;
   try {
-    documents = YAML::LoadAll(text);
+    // yaml-cpp 0.7 never gets past a ',' outside a flow collection (", a", "[a], b"): it returns
+    // an empty document there again and again, so YAML::LoadAll would not return. A document
+    // that starts where the one before it started is that ',', and refused.
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts documents;
+    while (documents.starts.size() < 2 && parser.HandleNextDocument(documents)) {
+      const auto& s = documents.starts;
+      if (s.size() == 2 && s[1].pos == s[0].pos) {
+        const char c = s[1].pos < static_cast<int>(text.size()) ? text[s[1].pos] : ',';
+        throw malformed(s[1], std::string("a stray '") + c +
+                                  "' (allowed: ',' only between the items of a [...] list or "
+                                  "a {...} map)");
+      }
+    }
+    if (documents.starts.size() > 1) {
+      throw ConfigError(name + ": more than one YAML document (allowed: one)");
+    }
+    if (!documents.starts.empty()) node = YAML::Load(text);
   } catch (const YAML::DeepRecursion&) {  // yaml-cpp's own guard, far deeper than ours
     throw ConfigError(name + ": YAML nested deeper than " + std::to_string(kMaxYamlDepth) +
                       " levels (allowed: at most " + std::to_string(kMaxYamlDepth) + ")");
   } catch (const YAML::ParserException& e) {
-    if (!is_file) throw ConfigError(name + ": malformed value '" + printable(text) + "': " + e.msg);
-    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": malformed YAML: " + e.msg);
+    throw malformed(e.mark, e.msg);
   }
-  if (documents.size() > 1) {
-    throw ConfigError(name + ": more than one YAML document (allowed: one)");
-  }
-  const YAML::Node node = documents.empty() ? YAML::Node() : documents[0];
   size_t values = 0;
   check_tree(node, name, is_file, 1, values);
   return node;
@@ -179,3 +219,11 @@ std::string describe(double v) {
 }
 
 }  // namespace td3sim::config_detail
+
+namespace td3sim {
+
+YAML::Node read_yaml_file(const std::string& path, const std::string& kind) {
+  return config_detail::load_file(path, kind, "");
+}
+
+}  // namespace td3sim

@@ -15,6 +15,7 @@
 #include "top/estimate_child.h"
 #include "top/run_dir.h"
 #include "top/statistics.h"
+#include "top/yaml_file.h"
 
 namespace td3sim {
 
@@ -288,12 +289,7 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     for (auto& [variant, c] : cells) c.finish();
   }
 
-  YAML::Node paper;
-  try {
-    paper = YAML::LoadFile(paper_file);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError("report: " + paper_file + ": " + e.what());
-  }
+  const YAML::Node paper = read_yaml_file(paper_file, "paper tables");
   fs::create_directories(out_dir);
   for (const auto& table : paper) {
     const std::string name = table.first.Scalar();
@@ -452,12 +448,7 @@ TorchPeer measure_torch_peer(const std::string& script, int iterations) {
 ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
                                    const std::string& binary, int iterations,
                                    const TorchPeer& torch) {
-  YAML::Node paper;
-  try {
-    paper = YAML::LoadFile(paper_file);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(paper_file + ": cannot read the paper's tables: " + e.what());
-  }
+  const YAML::Node paper = read_yaml_file(paper_file, "paper tables");
   fs::create_directories(out_dir);
   ReportResult out;
   std::map<std::string, nlohmann::json> runs;  // design -> estimate
