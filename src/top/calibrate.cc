@@ -163,7 +163,7 @@ CalibrationConfig load_calibration(const std::string& path, const CalibrationOve
     c.shown = !rel.empty() && *rel.begin() != ".." ? rel.generic_string() : full.generic_string();
   }
   const fs::path folder = fs::path(path).parent_path();
-  c.name = f.file_name("name", fs::path(path).stem().string());
+  c.name = f.name(fs::path(path).stem().string());
   c.env = f.choice("env", env::env_names(), "hopper");
   if (!overrides.env.empty()) c.env = overrides.env;  // checked with the configs below
   c.iterations = f.integer("iterations", 1, 1000, 8);

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -56,13 +57,32 @@ ConfigError::ConfigError(const std::string& message)
     : std::runtime_error(printable(message, std::string::npos)) {}
 
 std::string path_problem(const std::string& path) {
-  const char* rule = " (allowed: file names of at most 255 bytes, paths of at most 4095)";
+  const char* rule =
+      " (allowed: file names of at most 255 bytes, paths of at most 4095, no control "
+      "characters)";
   if (path.find('\0') != std::string::npos) return std::string("contains a NUL byte") + rule;
   if (path.size() > 4095) return std::string("path longer than 4095 bytes") + rule;
+  for (const char c : path) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      return std::string("contains a control character (a newline, say)") + rule;
+    }
+  }
   for (size_t start = 0; start <= path.size();) {
     const size_t slash = std::min(path.find('/', start), path.size());
     if (slash - start > 255) return std::string("file name longer than 255 bytes") + rule;
     start = slash + 1;
+  }
+  return "";
+}
+
+std::string name_problem(const std::string& name) {
+  const char* rule = " (allowed: 1 to 100 letters, digits, '_', '-' and '.', not starting with '.')";
+  if (name.empty() || name.size() > 100) return std::string("not a name") + rule;
+  if (name[0] == '.') return std::string("starts with '.'") + rule;
+  for (const char c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') {
+      return std::string("holds '") + printable(std::string(1, c)) + "'" + rule;
+    }
   }
   return "";
 }
@@ -709,6 +729,18 @@ std::string KeyFile::file_name(const char* key, const std::string& fallback) con
   return v;
 }
 
+std::string KeyFile::name(const std::string& fallback) const {
+  if (!has("name")) {
+    if (const std::string problem = name_problem(fallback); !problem.empty()) {
+      throw ConfigError(path_ + ": no 'name:', and the file's name '" + printable(fallback, 40) +
+                        "' " + problem + "; give one with 'name:'");
+    }
+  }
+  std::string v = fallback;
+  Reader(tree_->root, "").field("name", v, Name{});
+  return v;
+}
+
 int64_t KeyFile::integer(const char* key, int64_t lo, int64_t hi) const {
   if (!has(key)) {
     throw ConfigError(path_ + ": " + key + ": missing (allowed: an integer from " +
@@ -799,13 +831,31 @@ std::vector<KeyFile::Axis> KeyFile::lists(const char* key) const {
   return axes;
 }
 
+namespace {
+
+// Each run of a sweep has its own directory: a value given twice would give two runs one.
+template <class T>
+void refuse_repeats(const KeyFile& f, const char* key, const std::vector<T>& values) {
+  std::set<T> seen;
+  for (const T& v : values) {
+    if (!seen.insert(v).second) {
+      std::ostringstream text;
+      text << v;
+      throw ConfigError(f.where(key) + ": " + key + ": '" + printable(text.str(), 40) +
+                        "' is given twice (allowed: each once)");
+    }
+  }
+}
+
+}  // namespace
+
 SweepConfig load_sweep(const std::string& path) {
   const KeyFile f(
       path, "sweep file",
       {"name", "envs", "variants", "seeds", "steps", "episodes", "config", "set", "out"});
   constexpr int64_t kMaxSteps = 1000000000000;  // run.steps's range
   SweepConfig c;
-  c.name = f.file_name("name", fs::path(path).stem().string());
+  c.name = f.name(fs::path(path).stem().string());
   c.envs = f.names("envs", env::env_names());
   c.variants = f.names("variants", shipped_names("td3"));
   c.seeds = f.unsigned_integers("seeds");
@@ -815,8 +865,24 @@ SweepConfig load_sweep(const std::string& path) {
     c.config =
         (fs::path(path).parent_path() / f.file_name("config", "")).lexically_normal().string();
   }
+  refuse_repeats(f, "envs", c.envs);
+  refuse_repeats(f, "variants", c.variants);
+  refuse_repeats(f, "seeds", c.seeds);
   const std::vector<Override> set = f.settings("set");
-  for (const Override& o : set) c.set.emplace_back(o.key_path, o.value);
+  // What the sweep sets for each run, its own keys say; `set:` would make every run the same.
+  const std::map<std::string, std::string> per_run = {{"seed", "seeds"},
+                                                      {"env.name", "envs"},
+                                                      {"out_dir", "out"},
+                                                      {"run.steps", "steps"},
+                                                      {"run.episodes", "episodes"}};
+  for (const Override& o : set) {
+    if (const auto k = per_run.find(o.key_path); k != per_run.end()) {
+      throw ConfigError(o.source + ": " + o.key_path +
+                        ": the sweep sets it for each run (allowed: the sweep file's '" +
+                        k->second + ":' key, not set:)");
+    }
+    c.set.emplace_back(o.key_path, o.value);
+  }
   c.out = f.file_name("out", "runs/sweeps/" + c.name);
 
   // Each (env, variant)'s runs load this config, as `td3sim run` will load it.
@@ -867,7 +933,7 @@ DseConfig load_dse(const std::string& path) {
   const KeyFile f(path, "DSE file",
                   {"name", "env", "variant", "hw", "iterations", "set", "grid", "out"});
   DseConfig d;
-  d.name = f.file_name("name", fs::path(path).stem().string());
+  d.name = f.name(fs::path(path).stem().string());
   d.env = f.choice("env", env::env_names(), "hopper");
   d.variant = f.text("variant", "bfp12_ts1");
   d.hw = f.text("hw", "");

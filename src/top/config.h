@@ -45,6 +45,10 @@ constexpr size_t kMaxYamlValues = 100000;
 // when longer.
 std::string printable(const std::string& text, size_t max_bytes = 80);
 
+// Why `name` cannot name a sweep, DSE or calibration (it becomes a file name and a Slurm job
+// name): "" when it can.
+std::string name_problem(const std::string& name);
+
 // Why the filesystem would refuse `path` ("file name longer than 255 bytes", "path longer than
 // 4095 bytes", "contains a NUL byte"), or "" when it would not; checked before any file access so
 // that a bad name is bad input, not an internal error.
@@ -187,6 +191,9 @@ class KeyFile {
   std::string choice(const char* key, const std::vector<std::string>& allowed,
                      const std::string& fallback) const;
   std::string file_name(const char* key, const std::string& fallback) const;  // path_problem
+  // `name:`, which names files (name_problem); `fallback` (the file's stem) when absent. A
+  // fallback that is no name is refused too, naming the file.
+  std::string name(const std::string& fallback) const;
   int64_t integer(const char* key, int64_t lo, int64_t hi) const;             // required
   int64_t integer(const char* key, int64_t lo, int64_t hi, int64_t fallback) const;
   // A required non-empty list; `allowed` empty: any text.

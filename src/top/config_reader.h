@@ -124,6 +124,7 @@ struct NonEmpty {
 };
 
 struct FileName {};  // a file or folder name the filesystem can take (path_problem)
+struct Name {};      // a name that becomes one file name (name_problem)
 
 std::string describe(double v);
 
@@ -367,6 +368,14 @@ class Reader {
 
   void check(const std::string& v, const FileName&) const {
     if (const std::string problem = path_problem(v); !problem.empty()) {
+      throw ConfigError(current_->origin.at(current_->value()) + ": " +
+                        join_path(prefix_, current_->name) + ": '" + printable(v, 40) +
+                        "': " + problem);
+    }
+  }
+
+  void check(const std::string& v, const Name&) const {
+    if (const std::string problem = name_problem(v); !problem.empty()) {
       throw ConfigError(current_->origin.at(current_->value()) + ": " +
                         join_path(prefix_, current_->name) + ": '" + printable(v, 40) +
                         "': " + problem);

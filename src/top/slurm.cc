@@ -160,11 +160,48 @@ std::string batch_script(const SweepConfig& sweep, const std::string& sweep_file
   return s.str();
 }
 
+// What goes into a line of the batch script must stay on that line and be one word to sbatch's
+// #SBATCH parser: a newline would start a command run on the cluster, and a space would end the
+// option. So each value is checked against the form sbatch documents for it (sbatch(1)).
+void check_script_values(const SweepConfig& sweep, const SlurmOptions& o) {
+  const auto refuse_unless = [](const std::string& value, const std::regex& form,
+                                const std::string& what, const std::string& allowed) {
+    if (!std::regex_match(value, form)) {
+      throw ConfigError(what + " '" + printable(value, 60) + "': not " + allowed);
+    }
+  };
+  if (!o.partition.empty()) {
+    refuse_unless(o.partition, std::regex(R"([A-Za-z0-9_.-]+(,[A-Za-z0-9_.-]+)*)"),
+                  "--partition",
+                  "a partition name (allowed: letters, digits, '_', '.', '-'; a comma-separated "
+                  "list)");
+  }
+  if (!o.time.empty()) {
+    refuse_unless(o.time,
+                  std::regex(R"(([0-9]+-)?[0-9]+(:[0-9]+){0,2}|UNLIMITED|INFINITE|unlimited)"),
+                  "--time",
+                  "a time limit (allowed: sbatch's forms M, M:S, H:M:S, D-H, D-H:M, D-H:M:S, or "
+                  "UNLIMITED)");
+  }
+  if (!o.mem.empty()) {
+    refuse_unless(o.mem, std::regex(R"([0-9]+[KMGTkmgt]?)"), "--mem",
+                  "a size (allowed: an integer with an optional unit K, M, G or T)");
+  }
+  const std::regex one_word(R"([^[:space:][:cntrl:]"'\\]+)");
+  refuse_unless(fs::absolute(sweep.out).string(), one_word, "the sweep's out",
+                "a path sbatch can take in its #SBATCH lines (allowed: no spaces, quotes, "
+                "backslashes or control characters)");
+  refuse_unless(fs::current_path().string(), one_word, "the working directory",
+                "a path sbatch can take as --chdir (allowed: no spaces, quotes, backslashes or "
+                "control characters)");
+}
+
 }  // namespace
 
 int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
                     const std::vector<SweepRun>& runs, const SlurmOptions& o,
                     const std::string& binary) {
+  check_script_values(sweep, o);
   const std::string sbatch = on_path("sbatch");
   if (sbatch.empty() && !o.dry_run) throw ConfigError(kNoSlurm);
   const fs::path dir = fs::path(sweep.out) / "slurm";
