@@ -48,10 +48,13 @@ struct ResourceCosts {
   Resources shell;  // platform: PCIe/XDMA, HBM controllers, clocking
 };
 
+// What a device holds: at least one of each resource but URAM288 (which it may lack).
+struct DeviceCapacity : Resources {};
+
 // The FPGA the design must fit (hw.device).
 struct DeviceConfig {
   std::string name;
-  Resources capacity;  // FF, LUT, BRAM36, DSP, URAM288
+  DeviceCapacity capacity;  // FF, LUT, BRAM36, DSP, URAM288
 };
 
 // Energy per action, in picojoules, and the static power.

@@ -613,10 +613,10 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
   std::vector<double> fitted = start;
   json recorded;
   if (options.check) {
-    std::ifstream in(record);
-    if (!in) throw ConfigError(record.string() + ": missing (run td3sim calibrate " + c.path + ")");
+    const auto text = read_if_regular(record.string());
+    if (!text) throw ConfigError(record.string() + ": missing (run td3sim calibrate " + c.path + ")");
     try {
-      recorded = json::parse(in);
+      recorded = json::parse(*text);
       for (size_t i = 0; i < c.free.size(); ++i) {
         fitted[i] = recorded.at("fitted").at(c.free[i].label()).at("value").get<double>();
       }
@@ -671,15 +671,25 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
   if (options.check) {
     for (size_t d = 0; d < c.designs.size(); ++d) {
       const fs::path file = out / (c.designs[d].name + ".yaml");
-      std::ifstream in(file);
-      const std::string text((std::istreambuf_iterator<char>(in)), {});
-      if (text != design_yaml(c, c.designs[d], fitted)) {
+      if (read_if_regular(file.string()).value_or("") != design_yaml(c, c.designs[d], fitted)) {
         result.problems.push_back(file.string() +
                                   ": is not what calibrate writes from calibration.json");
       }
       for (const auto& [row, cell] : j["cells"][c.designs[d].name].items()) {
         if (!cell.is_object()) continue;
-        const double now = cell["model"], then = recorded["cells"][c.designs[d].name][row]["model"];
+        const json& cells = recorded.contains("cells") ? recorded["cells"] : json();
+        const json* then_cell = cells.is_object() && cells.contains(c.designs[d].name) &&
+                                        cells[c.designs[d].name].is_object() &&
+                                        cells[c.designs[d].name].contains(row)
+                                    ? &cells[c.designs[d].name][row]
+                                    : nullptr;
+        if (!then_cell || !then_cell->is_object() || !then_cell->contains("model") ||
+            !(*then_cell)["model"].is_number()) {
+          result.problems.push_back(c.designs[d].name + "." + row +
+                                    ": calibration.json records no model value");
+          continue;
+        }
+        const double now = cell["model"], then = (*then_cell)["model"];
         if (std::abs(now - then) > 1e-9 * std::max(1.0, std::abs(then))) {
           result.problems.push_back(c.designs[d].name + "." + row + ": the model gives " +
                                     std::to_string(now) + ", calibration.json records " +

@@ -225,6 +225,15 @@ void visit(V& v, modules::Resources& c) {
 }
 
 template <class V>
+void visit(V& v, modules::DeviceCapacity& c) {
+  v.field("ff", c.ff, Range{1, 1e9});
+  v.field("lut", c.lut, Range{1, 1e9});
+  v.field("bram36", c.bram36, Range{1, 1e9});
+  v.field("dsp", c.dsp, Range{1, 1e9});
+  v.field("uram", c.uram, Range{0, 1e9}, Optional{});  // 0: none
+}
+
+template <class V>
 void visit(V& v, modules::ResourceCosts& c) {
   v.field("dsp_a_bits", c.dsp_a_bits, Range{1, 64});
   v.field("dsp_b_bits", c.dsp_b_bits, Range{1, 64});

@@ -13,7 +13,26 @@ namespace td3sim {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
+namespace {
+
+// One CSV field: quoted (and its quotes doubled) when it holds a comma, a quote or a newline.
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string q = "\"";
+  for (const char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+}  // namespace
+
 std::string run_dse(const DseConfig& d, const std::string& binary) {
+  // The folder for the results first: a DSE that cannot write them must not run its points.
+  fs::create_directories(d.out);
+  const std::string path = (fs::path(d.out) / (d.name + ".csv")).string();
+  if (fs::exists(path) && !fs::is_regular_file(path)) {
+    throw ConfigError("dse " + d.name + ": " + path + " exists and is not a file (allowed: a "
+                      "file the results can replace)");
+  }
   struct Point {
     std::vector<std::string> values;
     double fips = 0, watts = 0, fips_per_w = 0, ff = 0, lut = 0, bram = 0, dsp = 0;
@@ -66,17 +85,15 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
     }
   }
   std::string csv;
-  for (const auto& [k, v] : d.grid) csv += "\"" + k + "\",";
+  for (const auto& [k, v] : d.grid) csv += csv_field(k) + ",";
   csv += "fips,power_w,fips_per_w,ff,lut,bram36,dsp,fits,pareto_fips_dsp\n";
   for (const Point& p : points) {
-    for (const std::string& v : p.values) csv += v + ",";
+    for (const std::string& v : p.values) csv += csv_field(v) + ",";
     char row[256];
     std::snprintf(row, sizeof row, "%.6g,%.6g,%.6g,%.0f,%.0f,%.0f,%.0f,%d,%d\n", p.fips, p.watts,
                   p.fips_per_w, p.ff, p.lut, p.bram, p.dsp, p.fits ? 1 : 0, p.pareto ? 1 : 0);
     csv += row;
   }
-  fs::create_directories(d.out);
-  const std::string path = (fs::path(d.out) / (d.name + ".csv")).string();
   write_file_atomic(path, csv);
   return path;
 }

@@ -18,7 +18,14 @@ std::string run_child(const std::string& cmd, const std::string& what) {
   char buf[4096];
   for (size_t n; pipe && (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
   const int status = pipe ? pclose(pipe) : -1;
-  if (status != 0) throw ConfigError(what + ": " + out.substr(0, out.find('\n')));
+  if (status != 0) {
+    // The child's own one line, without its "td3sim: error: " (the message is ours now).
+    std::string line = out.substr(0, out.find('\n'));
+    for (const char* prefix : {"td3sim: error: ", "td3sim: internal error: "}) {
+      if (line.rfind(prefix, 0) == 0) line.erase(0, std::string(prefix).size());
+    }
+    throw ConfigError(what + ": " + line);
+  }
   return out;
 }
 

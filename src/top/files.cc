@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -90,9 +91,22 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
   fsync_directory(fs::path(path).parent_path().string());
 }
 
-std::string read_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+namespace {
+
+// The last `tail` bytes of `path` (all of it when 0).
+std::string read_regular(const std::string& path, size_t tail) {
+  // Opened without blocking, so that a FIFO (or a device) is refused rather than waited on.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) fail("open", path);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) ||
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK) != 0) {
+    ::close(fd);
+    throw FileError("cannot read '" + path + "': not a regular file");
+  }
+  if (tail > 0 && st.st_size > static_cast<off_t>(tail)) {
+    ::lseek(fd, st.st_size - static_cast<off_t>(tail), SEEK_SET);
+  }
   std::string out;
   char buf[1 << 16];
   for (;;) {
@@ -109,6 +123,20 @@ std::string read_file(const std::string& path) {
   }
   ::close(fd);
   return out;
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path) { return read_regular(path, 0); }
+
+std::optional<std::string> read_if_regular(const std::string& path, size_t tail) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return std::nullopt;
+  try {
+    return read_regular(path, tail);
+  } catch (const FileError&) {  // replaced since, or unreadable
+    return std::nullopt;
+  }
 }
 
 uint64_t fnv1a64(std::string_view bytes) {

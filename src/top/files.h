@@ -6,7 +6,9 @@
 
 #include <sys/types.h>
 
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -37,8 +39,14 @@ void fsync_file(const std::string& path);
 // Makes a rename or a new entry in `dir` durable.
 void fsync_directory(const std::string& dir);
 
-// The whole of `path`; throws FileError when it cannot be read.
+// The whole of `path`; throws FileError when it cannot be read or is not a regular file (a
+// FIFO is refused, not waited on).
 std::string read_file(const std::string& path);
+
+// The whole of `path` when it is a readable regular file; nothing otherwise (missing, a FIFO, a
+// directory). For files that may be absent: a run's results, a sweep's records. `tail` > 0:
+// only the file's last `tail` bytes.
+std::optional<std::string> read_if_regular(const std::string& path, size_t tail = 0);
 
 // 64-bit FNV-1a of `bytes`: a checksum that catches flipped bits and truncation.
 uint64_t fnv1a64(std::string_view bytes);

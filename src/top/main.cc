@@ -8,10 +8,12 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -196,6 +198,18 @@ int run_learning(const ConfigOptions& options, const std::string& resume_dir, bo
                         ": not a run directory (allowed: a directory that `td3sim run` wrote, "
                         "with its config.yaml)");
     }
+    for (const Override& o : options.overrides) {
+      if (o.key_path == "out_dir") {
+        throw ConfigError(o.source + ": --resume continues the run in " + resume_dir +
+                          " (allowed: no --out with --resume; copy the directory to move it)");
+      }
+    }
+    for (const std::string& s : options.sets) {
+      if (s.rfind("out_dir=", 0) == 0) {
+        throw ConfigError("--set " + printable(s) + ": --resume continues the run in " +
+                          resume_dir + " (allowed: no out_dir with --resume)");
+      }
+    }
     dir = {resume_dir, std::make_unique<RunDirLock>(resume_dir)};
     // The run's own effective config, with this command line's overrides (e.g. --steps), which
     // may change its budget but not what it computes. The checkpoint is verified against it
@@ -219,6 +233,9 @@ int run_learning(const ConfigOptions& options, const std::string& resume_dir, bo
                config.run.model, config.run.steps, config.seed, dir.path);
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
+  // Past a file-size limit (ulimit -f) a write fails with EFBIG and the run exits 1 naming the
+  // file, as on a full disk, rather than being killed by SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   TrainOptions train_options;
   train_options.resume = !resume_dir.empty();
   train_options.stop = &g_stop;
@@ -438,12 +455,14 @@ int run_sweep_command(const SweepOptions& o) {
   }
   if (!o.slurm_task.empty()) {
     const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
-    if (!id || !*id || std::string(id).find_first_not_of("0123456789") != std::string::npos) {
+    int task = -1;
+    const size_t length = id ? std::strlen(id) : 0;
+    if (!id || std::from_chars(id, id + length, task).ptr != id + length || task < 0) {
       throw ConfigError("--slurm-task: SLURM_ARRAY_TASK_ID is " +
-                        std::string(id ? "'" + std::string(id) + "'" : "not set") +
+                        std::string(id ? "'" + printable(id, 40) + "'" : "not set") +
                         " (allowed: an array task's index, as Slurm sets it)");
     }
-    runs = slurm_task_runs(sweep, o.slurm_task, std::stoi(id));
+    runs = slurm_task_runs(sweep, o.slurm_task, task);
     const char* restarts = std::getenv("SLURM_RESTART_COUNT");
     std::printf("td3sim sweep %s: array task %s_%s%s, %zu runs\n", sweep.name.c_str(),
                 std::getenv("SLURM_ARRAY_JOB_ID") ? std::getenv("SLURM_ARRAY_JOB_ID") : "?", id,
@@ -769,6 +788,16 @@ int sc_main(int argc, char** argv) {
     return fail("error", e.what(), 2);
   } catch (const td3sim::FileError& e) {  // the machine, not the input: a full disk, say
     return fail("error", e.what(), 1);
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path that cannot be used (a file where a folder must be, too long, a loop of links) is
+    // the input's fault; a disk that fails or is full is the machine's.
+    const int errno_value = e.code().value();
+    const bool machine = errno_value == ENOSPC || errno_value == EIO || errno_value == EDQUOT;
+    const std::string path = e.path1().empty() ? "" : td3sim::printable(e.path1().string(), 200);
+    return fail("error",
+                (path.empty() ? std::string() : "'" + path + "': ") + e.code().message() +
+                    (machine ? "" : " (allowed: a path whose folders exist or can be created)"),
+                machine ? 1 : 2);
   } catch (const std::bad_alloc&) {
     return fail("error", "out of memory (lower td3.replay_capacity, td3.hidden or td3.batch_size)",
                 1);

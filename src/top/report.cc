@@ -2,17 +2,22 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "env_bridge/environment.h"
 #include "top/config.h"
 #include "top/estimate_child.h"
+#include "top/files.h"
 #include "top/run_dir.h"
 #include "top/statistics.h"
 #include "top/yaml_file.h"
@@ -84,7 +89,7 @@ std::string number(double v, const char* format = "%.1f") {
 // (eval.csv), beside the paper's max over evaluations; NaN without evaluations.
 constexpr int kFinalEvaluations = 5;
 double final_performance(const fs::path& run) {
-  std::ifstream in(run / "eval.csv");
+  std::istringstream in(read_if_regular((run / "eval.csv").string()).value_or(""));
   std::string line;
   std::vector<double> returns;
   if (!std::getline(in, line)) return NAN;  // the header: step,mean_return,...
@@ -253,8 +258,10 @@ std::string statistics_section(const std::string& table, const YAML::Node& t,
 
 }  // namespace
 
-ReportResult write_learning_report(const std::string& runs_dir, const std::string& out_dir,
-                                   const std::string& paper_file) {
+namespace {
+
+ReportResult learning_report(const std::string& runs_dir, const std::string& out_dir,
+                             const std::string& paper_file) {
   if (!fs::is_directory(runs_dir)) {
     throw ConfigError("report: '" + runs_dir + "' is not a directory of runs");
   }
@@ -267,22 +274,32 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
     const std::string seed = run.filename().string();
     const std::string variant = run.parent_path().filename().string();
     const std::string env = run.parent_path().parent_path().filename().string();
-    if (seed.size() <= 4 || seed.size() > 22 || seed.rfind("seed", 0) != 0 ||
-        seed.find_first_not_of("0123456789", 4) != std::string::npos) {
+    int64_t seed_number = 0;
+    const char* digits = seed.data() + 4;
+    const auto [end, ec] = std::from_chars(digits, seed.data() + seed.size(), seed_number);
+    if (seed.rfind("seed", 0) != 0 || seed.size() == 4 || !std::isdigit(static_cast<unsigned char>(*digits)) || ec != std::errc() ||
+        end != seed.data() + seed.size()) {
       continue;  // not a sweep's layout
     }
-    std::ifstream in(e.path());
-    nlohmann::json s;
-    try {
-      s = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception&) {
-      continue;  // a summary being written
+    // A run whose summary cannot be read or is not a finished run's is left out, said once.
+    const auto text = read_if_regular(e.path().string());
+    const nlohmann::json s =
+        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    const auto field = [&](const char* key) {
+      return s.is_object() && s.contains(key) ? s[key] : nlohmann::json();
+    };
+    if (!field("env").is_string() || !field("learning_performance").is_number() ||
+        !field("steps").is_number_integer()) {
+      spdlog::warn("report: {} left out: not a finished run's summary (a run still writing, or "
+                   "a damaged file)",
+                   printable(e.path().string(), 200));
+      continue;
     }
-    if (s.value("env", "") != env || !s["learning_performance"].is_number()) continue;
+    if (field("env").get<std::string>() != env) continue;
     Cell& c = results[env][variant];
-    c.runs.push_back({std::stoll(seed.substr(4)), s["learning_performance"].get<double>(),
-                      final_performance(run)});
-    c.steps = std::max<int64_t>(c.steps, s.value("steps", int64_t{0}));
+    c.runs.push_back(
+        {seed_number, field("learning_performance").get<double>(), final_performance(run)});
+    c.steps = std::max<int64_t>(c.steps, field("steps").get<int64_t>());
     ++out.runs;
   }
   for (auto& [env, cells] : results) {
@@ -385,6 +402,8 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
   return out;
 }
 
+}  // namespace
+
 namespace {
 
 nlohmann::json estimate_design(const std::string& binary, const std::string& design,
@@ -445,9 +464,10 @@ TorchPeer measure_torch_peer(const std::string& script, int iterations) {
   return best;
 }
 
-ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
-                                   const std::string& binary, int iterations,
-                                   const TorchPeer& torch) {
+namespace {
+
+ReportResult hardware_report(const std::string& out_dir, const std::string& paper_file,
+                             const std::string& binary, int iterations, const TorchPeer& torch) {
   const YAML::Node paper = read_yaml_file(paper_file, "paper tables");
   fs::create_directories(out_dir);
   ReportResult out;
@@ -566,6 +586,34 @@ ReportResult write_hardware_report(const std::string& out_dir, const std::string
     out.written.push_back(csv_path);
   }
   return out;
+}
+
+// A paper file of another form than configs/paper/tables.yaml's (a scalar where a table goes,
+// text where a number goes) fails where it is used: one line naming the file and the line.
+template <class Fn>
+ReportResult reading_paper(const std::string& paper_file, Fn&& fn) {
+  try {
+    return fn();
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(paper_file + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) +
+                      ": not paper tables of the form of configs/paper/tables.yaml (" + e.msg +
+                      ")");
+  }
+}
+
+}  // namespace
+
+ReportResult write_learning_report(const std::string& runs_dir, const std::string& out_dir,
+                                   const std::string& paper_file) {
+  return reading_paper(paper_file, [&] { return learning_report(runs_dir, out_dir, paper_file); });
+}
+
+ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
+                                   const std::string& binary, int iterations,
+                                   const TorchPeer& torch) {
+  return reading_paper(paper_file, [&] {
+    return hardware_report(out_dir, paper_file, binary, iterations, torch);
+  });
 }
 
 }  // namespace td3sim

@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -55,6 +58,22 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(read_file(p.string()));
 }
 
+// Submission numbers stay below a billion: a file named with a larger one is not this program's
+// (and one past it must still be a number).
+constexpr int kMaxSubmission = 999999999;
+
+constexpr int kSbatchSeconds = 120;  // the longest sbatch may take to answer
+
+// The submission number in `file`'s `group`-th match of `name`; 0 when `file` is not one of ours.
+int submission_number(std::smatch& m, const std::string& file, const std::regex& name,
+                      int group) {
+  if (!std::regex_match(file, m, name)) return 0;
+  const std::string digits = m[group];
+  int n = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), n);
+  return ec == std::errc() && n <= kMaxSubmission ? n : 0;
+}
+
 // The submissions recorded under <out>/slurm, oldest first: {n, record}.
 std::vector<std::pair<int, nlohmann::json>> submissions(const fs::path& dir) {
   std::vector<std::pair<int, nlohmann::json>> found;
@@ -64,12 +83,25 @@ std::vector<std::pair<int, nlohmann::json>> submissions(const fs::path& dir) {
   for (const auto& e : fs::directory_iterator(dir)) {
     std::smatch m;
     const std::string file = e.path().filename().string();
-    if (!std::regex_match(file, m, name)) continue;
-    try {
-      found.emplace_back(std::stoi(m[1]), read_json(e.path()));
-    } catch (const std::exception&) {
-      // A record cut short (a crash between sbatch and its write) tells nothing: skip it.
+    const int n = submission_number(m, file, name, 1);
+    if (n == 0) continue;
+    // A record cut short (a crash between sbatch and its write) or not of the form this file
+    // writes tells nothing: skip it, saying so when it is not a record being written.
+    const auto text = read_if_regular(e.path().string());
+    const nlohmann::json r =
+        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    const auto is_text = [&](const char* key) {
+      return r.is_object() && r.contains(key) && r[key].is_string();
+    };
+    if (!is_text("job_id") || !is_text("manifest") ||
+        r["job_id"].get<std::string>().find_first_not_of("0123456789") != std::string::npos) {
+      if (text && !text->empty()) {
+        spdlog::warn("{}: ignored: not a submission record (job_id and manifest as text)",
+                     printable(e.path().string(), 200));
+      }
+      continue;
     }
+    found.emplace_back(n, r);
   }
   std::sort(found.begin(), found.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -85,7 +117,7 @@ int next_submission(const fs::path& dir) {
   for (const auto& e : fs::directory_iterator(dir)) {
     std::smatch m;
     const std::string file = e.path().filename().string();
-    if (std::regex_match(file, m, name)) n = std::max(n, std::stoi(m[2]));
+    n = std::max(n, submission_number(m, file, name, 2));
   }
   return n + 1;
 }
@@ -261,7 +293,9 @@ int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
   write_file_atomic(manifest.string(), m.dump(1) + "\n");
   write_file_atomic(script_path.string(), script);
 
-  std::string cmd = shell_quote(sbatch) + " --parsable";
+  // sbatch waits on slurmctld; one that does not answer must not hang the sweep for ever.
+  std::string cmd = "timeout -k 5 " + std::to_string(kSbatchSeconds) + " " + shell_quote(sbatch) +
+                    " --parsable";
   std::vector<std::string> command = {sbatch, "--parsable"};
   for (const std::string& a : o.sbatch_args) {
     cmd += " " + shell_quote(a);
@@ -270,7 +304,8 @@ int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
   cmd += " " + shell_quote(script_path.string());
   command.push_back(script_path.string());
   // Refused, nothing is submitted: the script and manifest stay for a look, with no record.
-  const std::string printed = run_child(cmd, "sbatch refused the job");
+  const std::string printed = run_child(
+      cmd, "sbatch refused the job (or did not answer in " + std::to_string(kSbatchSeconds) + " s)");
   const std::string first = printed.substr(0, printed.find('\n'));
   const std::string job = first.substr(0, first.find(';'));  // "<id>[;<cluster>]"
   if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos) {
@@ -307,15 +342,30 @@ std::vector<SweepRun> slurm_task_runs(const SweepConfig& sweep, const std::strin
   } catch (const FileError& e) {
     throw ConfigError(std::string("--slurm-task: ") + e.what());
   }
+  const auto text_at = [&](const char* key) {
+    return m.is_object() && m.contains(key) && m[key].is_string() ? m[key].get<std::string>()
+                                                                   : std::string("?");
+  };
   const std::string digest = hex(sweep_digest(sweep));
-  if (m.value("digest", "") != digest) {
+  if (text_at("digest") != digest) {
     throw ConfigError("--slurm-task " + manifest + ": written for another version of sweep " +
-                      m.value("name", "?") + " (digest " + m.value("digest", "?") +
-                      "; the sweep file now gives " + digest +
+                      printable(text_at("name"), 60) + " (digest " +
+                      printable(text_at("digest"), 20) + "; the sweep file now gives " + digest +
                       "); allowed: the sweep file it was submitted with (resubmit with "
                       "td3sim sweep FILE --backend slurm)");
   }
-  const nlohmann::json& tasks = m.at("tasks");
+  // The digest matches, so the manifest is ours unless it was edited: check its form anyway.
+  const nlohmann::json& tasks = m.contains("tasks") ? m["tasks"] : nlohmann::json();
+  bool well_formed = tasks.is_array() && !tasks.empty();
+  for (const auto& t : tasks) {
+    well_formed = well_formed && t.is_array();
+    for (const auto& label : t) well_formed = well_formed && label.is_string();
+  }
+  if (!well_formed) {
+    throw ConfigError("--slurm-task " + manifest +
+                      ": 'tasks' is not a non-empty list of lists of run names (the manifest was "
+                      "changed; resubmit with td3sim sweep FILE --backend slurm)");
+  }
   if (task < 0 || static_cast<size_t>(task) >= tasks.size()) {
     throw ConfigError("SLURM_ARRAY_TASK_ID=" + std::to_string(task) + ": no such task in " +
                       manifest + " (allowed: 0 to " + std::to_string(tasks.size() - 1) + ")");
@@ -343,16 +393,17 @@ std::map<std::string, SlurmTaskView> slurm_view(const SweepConfig& sweep) {
   const std::map<std::string, std::string> queued = queued_tasks(jobs);
   for (const auto& [n, record] : records) {  // oldest first: the latest submission wins
     const std::string job = record.value("job_id", "");
-    nlohmann::json manifest;
-    try {
-      manifest = read_json(record.value("manifest", ""));
-    } catch (const std::exception&) {
-      continue;
+    const auto text = read_if_regular(record["manifest"].get<std::string>());
+    const nlohmann::json manifest =
+        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    if (!manifest.is_object() || !manifest.contains("tasks") || !manifest["tasks"].is_array()) {
+      continue;  // gone or damaged: its tasks' states are unknown, and so shown as the runs' own
     }
     std::map<std::string, std::string> ended;
     bool asked = false;
     const nlohmann::json& tasks = manifest["tasks"];
     for (size_t t = 0; t < tasks.size(); ++t) {
+      if (!tasks[t].is_array()) continue;
       const std::string id = job + "_" + std::to_string(t);
       std::string state;
       if (const auto q = queued.find(id); q != queued.end()) {
@@ -362,6 +413,7 @@ std::map<std::string, SlurmTaskView> slurm_view(const SweepConfig& sweep) {
         if (const auto e = ended.find(id); e != ended.end()) state = e->second;
       }
       for (const auto& label : tasks[t]) {
+        if (!label.is_string()) continue;
         view[label.get<std::string>()] = {id, state, (dir / "logs" / (id + ".out")).string()};
       }
     }

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -118,15 +119,15 @@ std::vector<SweepRun> shard_of(const std::vector<SweepRun>& runs, Shard shard) {
 }
 
 bool run_finished(const SweepConfig& sweep, const SweepRun& run) {
-  std::ifstream in(fs::path(run.dir) / "summary.json");
-  if (!in) return false;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    return j.value("steps", int64_t{-1}) >= sweep.steps ||
-           (sweep.episodes > 0 && j.value("episodes", int64_t{-1}) >= sweep.episodes);
-  } catch (const nlohmann::json::exception&) {
-    return false;
-  }
+  const auto text = read_if_regular((fs::path(run.dir) / "summary.json").string());
+  if (!text) return false;
+  // A summary cut short, damaged or of another form: not finished (the run is redone).
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+  const auto count = [&](const char* key) {
+    return j.is_object() && j.contains(key) && j[key].is_number_integer() ? j[key].get<int64_t>()
+                                                                            : int64_t{-1};
+  };
+  return count("steps") >= sweep.steps || (sweep.episodes > 0 && count("episodes") >= sweep.episodes);
 }
 
 uint64_t sweep_digest(const SweepConfig& s) {
@@ -138,10 +139,7 @@ uint64_t sweep_digest(const SweepConfig& s) {
 }
 
 std::string run_progress(const SweepRun& run) {
-  const fs::path log(run.log);
-  std::ifstream in(log);
-  in.seekg(0, std::ios::end);
-  in.seekg(std::max<std::streamoff>(0, static_cast<std::streamoff>(in.tellg()) - 4096));
+  std::istringstream in(read_if_regular(run.log, 4096).value_or(""));
   std::string line, last;
   while (std::getline(in, line)) {
     const size_t at = line.rfind("step ");
@@ -167,12 +165,12 @@ const char* to_string(RunState state) {
 }
 
 std::optional<int> last_exit_code(const SweepRun& run) {
-  std::ifstream in(run.exit);
-  if (!in) return std::nullopt;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (j.contains("exit") && j["exit"].is_number_integer()) return j["exit"].get<int>();
-  } catch (const nlohmann::json::exception&) {
+  const auto text = read_if_regular(run.exit);
+  if (!text) return std::nullopt;
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);  // discarded if not JSON
+  if (j.is_object() && j.contains("exit") && j["exit"].is_number_integer()) {
+    const int64_t code = j["exit"].get<int64_t>();
+    if (code >= -255 && code <= 255) return static_cast<int>(code);
   }
   return std::nullopt;
 }

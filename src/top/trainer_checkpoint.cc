@@ -234,7 +234,13 @@ void Trainer::restore(const Checkpoint& c) {
     c.refuse("'agent.random_sources' does not hold " + std::to_string(sources.size()) +
              " states (the checkpoint does not fit this run's config)");
   }
-  for (size_t i = 0; i < sources.size(); ++i) sources[i]->restore(saved[i].get<std::string>());
+  for (size_t i = 0; i < sources.size(); ++i) {
+    if (!saved[i].is_string()) {
+      c.refuse("'agent.random_sources' item " + std::to_string(i) +
+               " is not a generator's state (allowed: text, as td3sim writes it)");
+    }
+    sources[i]->restore(saved[i].get<std::string>());
+  }
   step_ = c.integer("step", 0, kMax);
   episode_ = c.integer("episode", 0, kMax);
   episode_return_ = c.number("episode_return");
@@ -252,7 +258,12 @@ void Trainer::restore(const Checkpoint& c) {
           "--resume: the checkpoint was written by --model functional; resume it "
           "with --model functional");
     }
-    top_->restore(c.value("accelerator"));
+    try {
+      top_->restore(c.value("accelerator"));
+    } catch (const nlohmann::json::exception&) {
+      c.refuse("'accelerator' is not the accelerator's counters as td3sim writes them (a value "
+               "is missing or of another type)");
+    }
     cycles_rows_ = c.integer("cycles_rows", 0, kMax);
     csv_rows_.push_back({"cycles.csv", cycles_rows_});
   }
