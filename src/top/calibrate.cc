@@ -614,7 +614,8 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
   json recorded;
   if (options.check) {
     const auto text = read_if_regular(record.string());
-    if (!text) throw ConfigError(record.string() + ": missing (run td3sim calibrate " + c.path + ")");
+    if (!text)
+      throw ConfigError(record.string() + ": missing (run td3sim calibrate " + c.path + ")");
     try {
       recorded = json::parse(*text);
       for (size_t i = 0; i < c.free.size(); ++i) {

@@ -76,7 +76,8 @@ std::string path_problem(const std::string& path) {
 }
 
 std::string name_problem(const std::string& name) {
-  const char* rule = " (allowed: 1 to 100 letters, digits, '_', '-' and '.', not starting with '.')";
+  const char* rule =
+      " (allowed: 1 to 100 letters, digits, '_', '-' and '.', not starting with '.')";
   if (name.empty() || name.size() > 100) return std::string("not a name") + rule;
   if (name[0] == '.') return std::string("starts with '.'") + rule;
   for (const char c : name) {

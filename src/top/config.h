@@ -194,7 +194,7 @@ class KeyFile {
   // `name:`, which names files (name_problem); `fallback` (the file's stem) when absent. A
   // fallback that is no name is refused too, naming the file.
   std::string name(const std::string& fallback) const;
-  int64_t integer(const char* key, int64_t lo, int64_t hi) const;             // required
+  int64_t integer(const char* key, int64_t lo, int64_t hi) const;  // required
   int64_t integer(const char* key, int64_t lo, int64_t hi, int64_t fallback) const;
   // A required non-empty list; `allowed` empty: any text.
   std::vector<std::string> names(const char* key, const std::vector<std::string>& allowed) const;

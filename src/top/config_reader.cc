@@ -94,13 +94,15 @@ YAML::Node parse_yaml(const std::string& text, const std::string& name, bool is_
     std::istringstream in(text);
     YAML::Parser parser(in);
     DocumentStarts documents;
-    while (documents.starts.size() < 2 && parser.HandleNextDocument(documents)) {
+    // Three documents tell a second one ("a: 1\n---\nb: 2") from a ',' after the first.
+    while (documents.starts.size() < 3 && parser.HandleNextDocument(documents)) {
       const auto& s = documents.starts;
-      if (s.size() == 2 && s[1].pos == s[0].pos) {
-        const char c = s[1].pos < static_cast<int>(text.size()) ? text[s[1].pos] : ',';
-        throw malformed(s[1], std::string("a stray '") + c +
-                                  "' (allowed: ',' only between the items of a [...] list or "
-                                  "a {...} map)");
+      if (s.size() >= 2 && s.back().pos == s[s.size() - 2].pos) {
+        const YAML::Mark& at = s.back();
+        const char c = at.pos < static_cast<int>(text.size()) ? text[at.pos] : ',';
+        throw malformed(at, std::string("a stray '") + c +
+                                "' (allowed: ',' only between the items of a [...] list or "
+                                "a {...} map)");
       }
     }
     if (documents.starts.size() > 1) {

@@ -30,7 +30,8 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
   fs::create_directories(d.out);
   const std::string path = (fs::path(d.out) / (d.name + ".csv")).string();
   if (fs::exists(path) && !fs::is_regular_file(path)) {
-    throw ConfigError("dse " + d.name + ": " + path + " exists and is not a file (allowed: a "
+    throw ConfigError("dse " + d.name + ": " + path +
+                      " exists and is not a file (allowed: a "
                       "file the results can replace)");
   }
   struct Point {

@@ -1,5 +1,7 @@
 #include "top/estimate_child.h"
 
+#include <sys/wait.h>
+
 #include <cstdio>
 
 #include "top/config.h"
@@ -12,12 +14,16 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
-std::string run_child(const std::string& cmd, const std::string& what) {
+std::string run_child(const std::string& cmd, const std::string& what, int* exit_code) {
   FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
   std::string out;
   char buf[4096];
   for (size_t n; pipe && (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
   const int status = pipe ? pclose(pipe) : -1;
+  if (exit_code != nullptr) {
+    *exit_code = status >= 0 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return out;
+  }
   if (status != 0) {
     // The child's own one line, without its "td3sim: error: " (the message is ours now).
     std::string line = out.substr(0, out.find('\n'));

@@ -12,8 +12,9 @@ namespace td3sim {
 std::string shell_quote(const std::string& s);
 
 // Runs the shell command `cmd` (stderr folded into stdout) and returns what it printed. Throws
-// ConfigError "<what>: <the first line it printed>" when it exits non-zero.
-std::string run_child(const std::string& cmd, const std::string& what);
+// ConfigError "<what>: <the first line it printed>" when it exits non-zero; with `exit_code`,
+// throws nothing and sets it (-1: killed by a signal).
+std::string run_child(const std::string& cmd, const std::string& what, int* exit_code = nullptr);
 
 // Runs `binary --log-level error estimate --json <args>` (args already quoted) and returns its
 // report. Throws ConfigError "<what>: <the first line it printed>" when it fails.

@@ -127,7 +127,9 @@ std::string read_regular(const std::string& path, size_t tail) {
 
 }  // namespace
 
-std::string read_file(const std::string& path) { return read_regular(path, 0); }
+std::string read_file(const std::string& path) {
+  return read_regular(path, 0);
+}
 
 std::optional<std::string> read_if_regular(const std::string& path, size_t tail) {
   struct stat st {};
@@ -148,15 +150,50 @@ uint64_t fnv1a64(std::string_view bytes) {
   return h;
 }
 
+namespace {
+
+// A lock on the whole of a file, for fcntl's open-file-description (OFD) locks.
+struct flock whole_file(short type) {
+  struct flock fl {};
+  fl.l_type = type;
+  fl.l_whence = SEEK_SET;
+  return fl;  // l_start 0, l_len 0: to the end, however long the file grows
+}
+
+constexpr const char* kInheritedLock = "TD3SIM_RUN_DIR_LOCK";
+
+// The descriptor of `path`'s lock that a sweep took for this process and left open across
+// exec (TD3SIM_RUN_DIR_LOCK), or -1. The variable is for this process only, so it goes.
+int inherited_lock(const std::string& path) {
+  const char* text = std::getenv(kInheritedLock);
+  if (text == nullptr) return -1;
+  const int fd = std::atoi(text);
+  ::unsetenv(kInheritedLock);
+  struct stat mine {
+  }, theirs{};
+  if (fd <= STDERR_FILENO || ::fstat(fd, &mine) != 0 || ::stat(path.c_str(), &theirs) != 0 ||
+      mine.st_dev != theirs.st_dev || mine.st_ino != theirs.st_ino) {
+    return -1;
+  }
+  ::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  return fd;
+}
+
+}  // namespace
+
 RunDirLock::RunDirLock(const std::string& dir) {
   const std::string path = (fs::path(dir) / ".lock").string();
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  fd_ = inherited_lock(path);
+  if (fd_ < 0) fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) fail("open the lock file", path);
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  // Taken again on an inherited descriptor: the same description already holds it, so this
+  // succeeds exactly when the sweep's lock is still ours.
+  struct flock fl = whole_file(F_WRLCK);
+  if (::fcntl(fd_, F_OFD_SETLK, &fl) != 0) {
     const int saved = errno;
     ::close(fd_);
     fd_ = -1;
-    if (saved != EWOULDBLOCK) {
+    if (saved != EAGAIN && saved != EACCES) {
       errno = saved;
       fail("lock", path);
     }
@@ -172,19 +209,26 @@ RunDirLock::RunDirLock(const std::string& dir) {
 }
 
 RunDirLock::~RunDirLock() {
-  if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+  if (fd_ >= 0) ::close(fd_);  // the lock goes with the last descriptor of its description
+}
+
+void RunDirLock::pass_to_child() const {
+  ::fcntl(fd_, F_SETFD, 0);  // kept across exec
+  ::setenv(kInheritedLock, std::to_string(fd_).c_str(), 1);
 }
 
 pid_t RunDirLock::holder(const std::string& dir) {
   const std::string path = (fs::path(dir) / ".lock").string();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return 0;
+  // Asks whether a lock would conflict, taking none: a run that starts meanwhile is not refused.
+  struct flock fl = whole_file(F_WRLCK);
   pid_t pid = 0;
-  if (::flock(fd, LOCK_SH | LOCK_NB) != 0) {  // held exclusively by someone
+  if (::fcntl(fd, F_OFD_GETLK, &fl) != 0 || fl.l_type != F_UNLCK) {  // held by someone
     char buf[32] = {};
     const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
     pid = n > 0 ? static_cast<pid_t>(std::atol(buf)) : -1;
-    if (pid == 0) pid = -1;
+    if (pid <= 0) pid = -1;
   }
   ::close(fd);
   return pid;

@@ -58,18 +58,25 @@ class RunDirInUse : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// An exclusive flock(2) on <dir>/.lock, held for the life of the object: a second td3sim
-// process that asks for the same run directory is refused with RunDirInUse, which names the
-// holder's pid. The lock dies with its process, kill -9 included.
+// An exclusive lock on <dir>/.lock (an open-file-description lock, fcntl(2) F_OFD_SETLK), held
+// for the life of the object: a second td3sim process that asks for the same run directory is
+// refused with RunDirInUse, which names the holder's pid. The lock dies with its process, kill -9
+// included. A sweep takes a run's lock before it starts the run's process and hands it over
+// (pass_to_child), so that two sweeps of one file never start the same run.
 class RunDirLock {
  public:
+  // Takes the lock, or adopts the one a sweep passed to this process for `dir`.
   explicit RunDirLock(const std::string& dir);
   ~RunDirLock();
   RunDirLock(const RunDirLock&) = delete;
   RunDirLock& operator=(const RunDirLock&) = delete;
 
+  // Between fork and exec: the lock stays open across exec and the new program's RunDirLock for
+  // the same directory adopts it (TD3SIM_RUN_DIR_LOCK names the descriptor).
+  void pass_to_child() const;
+
   // The pid holding <dir>'s lock now; 0 when none does (free or no lock file), -1 when one
-  // does but its pid cannot be read.
+  // does but its pid cannot be read. Takes no lock (F_OFD_GETLK), so it never refuses a run.
   static pid_t holder(const std::string& dir);
 
  private:

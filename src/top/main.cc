@@ -643,6 +643,8 @@ int run(int argc, char** argv) {
                   "runs in one array task (batch short runs: Slurm starts ~2 tasks/s)"),
       add_integer(*slurm_group, "--signal-lead", sweep.slurm.signal_lead, 1, 65535,
                   "seconds before the time limit when a task checkpoints (--signal=B:TERM@S)"),
+      add_integer(*slurm_group, "--sbatch-timeout", sweep.slurm.sbatch_timeout, 1, 3600,
+                  "seconds sbatch may take to answer before the submission is given up"),
       slurm_group
           ->add_option("--sbatch-arg", sweep.slurm.sbatch_args,
                        "an extra sbatch argument, as it is (repeatable)")

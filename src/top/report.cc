@@ -277,22 +277,23 @@ ReportResult learning_report(const std::string& runs_dir, const std::string& out
     int64_t seed_number = 0;
     const char* digits = seed.data() + 4;
     const auto [end, ec] = std::from_chars(digits, seed.data() + seed.size(), seed_number);
-    if (seed.rfind("seed", 0) != 0 || seed.size() == 4 || !std::isdigit(static_cast<unsigned char>(*digits)) || ec != std::errc() ||
+    if (seed.rfind("seed", 0) != 0 || seed.size() == 4 ||
+        !std::isdigit(static_cast<unsigned char>(*digits)) || ec != std::errc() ||
         end != seed.data() + seed.size()) {
       continue;  // not a sweep's layout
     }
     // A run whose summary cannot be read or is not a finished run's is left out, said once.
     const auto text = read_if_regular(e.path().string());
-    const nlohmann::json s =
-        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    const nlohmann::json s = text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
     const auto field = [&](const char* key) {
       return s.is_object() && s.contains(key) ? s[key] : nlohmann::json();
     };
     if (!field("env").is_string() || !field("learning_performance").is_number() ||
         !field("steps").is_number_integer()) {
-      spdlog::warn("report: {} left out: not a finished run's summary (a run still writing, or "
-                   "a damaged file)",
-                   printable(e.path().string(), 200));
+      spdlog::warn(
+          "report: {} left out: not a finished run's summary (a run still writing, or "
+          "a damaged file)",
+          printable(e.path().string(), 200));
       continue;
     }
     if (field("env").get<std::string>() != env) continue;
@@ -611,9 +612,8 @@ ReportResult write_learning_report(const std::string& runs_dir, const std::strin
 ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
                                    const std::string& binary, int iterations,
                                    const TorchPeer& torch) {
-  return reading_paper(paper_file, [&] {
-    return hardware_report(out_dir, paper_file, binary, iterations, torch);
-  });
+  return reading_paper(
+      paper_file, [&] { return hardware_report(out_dir, paper_file, binary, iterations, torch); });
 }
 
 }  // namespace td3sim

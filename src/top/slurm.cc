@@ -62,11 +62,8 @@ nlohmann::json read_json(const fs::path& p) {
 // (and one past it must still be a number).
 constexpr int kMaxSubmission = 999999999;
 
-constexpr int kSbatchSeconds = 120;  // the longest sbatch may take to answer
-
 // The submission number in `file`'s `group`-th match of `name`; 0 when `file` is not one of ours.
-int submission_number(std::smatch& m, const std::string& file, const std::regex& name,
-                      int group) {
+int submission_number(std::smatch& m, const std::string& file, const std::regex& name, int group) {
   if (!std::regex_match(file, m, name)) return 0;
   const std::string digits = m[group];
   int n = 0;
@@ -88,8 +85,7 @@ std::vector<std::pair<int, nlohmann::json>> submissions(const fs::path& dir) {
     // A record cut short (a crash between sbatch and its write) or not of the form this file
     // writes tells nothing: skip it, saying so when it is not a record being written.
     const auto text = read_if_regular(e.path().string());
-    const nlohmann::json r =
-        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    const nlohmann::json r = text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
     const auto is_text = [&](const char* key) {
       return r.is_object() && r.contains(key) && r[key].is_string();
     };
@@ -203,8 +199,7 @@ void check_script_values(const SweepConfig& sweep, const SlurmOptions& o) {
     }
   };
   if (!o.partition.empty()) {
-    refuse_unless(o.partition, std::regex(R"([A-Za-z0-9_.-]+(,[A-Za-z0-9_.-]+)*)"),
-                  "--partition",
+    refuse_unless(o.partition, std::regex(R"([A-Za-z0-9_.-]+(,[A-Za-z0-9_.-]+)*)"), "--partition",
                   "a partition name (allowed: letters, digits, '_', '.', '-'; a comma-separated "
                   "list)");
   }
@@ -294,7 +289,7 @@ int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
   write_file_atomic(script_path.string(), script);
 
   // sbatch waits on slurmctld; one that does not answer must not hang the sweep for ever.
-  std::string cmd = "timeout -k 5 " + std::to_string(kSbatchSeconds) + " " + shell_quote(sbatch) +
+  std::string cmd = "timeout -k 5 " + std::to_string(o.sbatch_timeout) + " " + shell_quote(sbatch) +
                     " --parsable";
   std::vector<std::string> command = {sbatch, "--parsable"};
   for (const std::string& a : o.sbatch_args) {
@@ -304,9 +299,15 @@ int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
   cmd += " " + shell_quote(script_path.string());
   command.push_back(script_path.string());
   // Refused, nothing is submitted: the script and manifest stay for a look, with no record.
-  const std::string printed = run_child(
-      cmd, "sbatch refused the job (or did not answer in " + std::to_string(kSbatchSeconds) + " s)");
+  int code = 0;
+  const std::string printed = run_child(cmd, "sbatch", &code);
   const std::string first = printed.substr(0, printed.find('\n'));
+  if (code == 124) {
+    throw ConfigError("sbatch did not answer in " + std::to_string(o.sbatch_timeout) +
+                      " s (is slurmctld up? allowed: a cluster that answers, or a longer "
+                      "--sbatch-timeout)");
+  }
+  if (code != 0) throw ConfigError("sbatch refused the job: " + first);
   const std::string job = first.substr(0, first.find(';'));  // "<id>[;<cluster>]"
   if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos) {
     throw ConfigError("sbatch: no job id in what it printed: " + first);
@@ -344,7 +345,7 @@ std::vector<SweepRun> slurm_task_runs(const SweepConfig& sweep, const std::strin
   }
   const auto text_at = [&](const char* key) {
     return m.is_object() && m.contains(key) && m[key].is_string() ? m[key].get<std::string>()
-                                                                   : std::string("?");
+                                                                  : std::string("?");
   };
   const std::string digest = hex(sweep_digest(sweep));
   if (text_at("digest") != digest) {

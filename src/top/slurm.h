@@ -26,13 +26,14 @@ namespace td3sim {
 
 // What `td3sim sweep --backend slurm` takes; the sbatch options of the same names.
 struct SlurmOptions {
-  std::string partition;  // --partition (empty: the cluster's default)
-  std::string time;       // --time, in sbatch's forms (empty: the partition's default)
-  std::string mem;        // --mem (empty: the cluster's default)
-  int cpus_per_task = 1;  // --cpus-per-task; a task runs this many of its runs at a time
-  int max_running = 0;    // --array=...%M (0: no limit)
-  int runs_per_task = 1;  // runs in one array task, one after another
-  int signal_lead = 120;  // --signal=B:TERM@S: the task checkpoints S seconds before its limit
+  std::string partition;     // --partition (empty: the cluster's default)
+  std::string time;          // --time, in sbatch's forms (empty: the partition's default)
+  std::string mem;           // --mem (empty: the cluster's default)
+  int cpus_per_task = 1;     // --cpus-per-task; a task runs this many of its runs at a time
+  int max_running = 0;       // --array=...%M (0: no limit)
+  int runs_per_task = 1;     // runs in one array task, one after another
+  int signal_lead = 120;     // --signal=B:TERM@S: the task checkpoints S seconds before its limit
+  int sbatch_timeout = 120;  // seconds sbatch may take to answer (slurmctld down: it waits)
   std::vector<std::string> sbatch_args;  // passed to sbatch as they are
   bool dry_run = false;                  // print the script; write and submit nothing
 };

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -40,9 +41,12 @@ std::vector<std::string> arguments(const SweepConfig& s, const SweepRun& t) {
   return a;
 }
 
-pid_t launch(const std::string& binary, const std::vector<std::string>& args, const fs::path& log) {
+// Starts td3sim with `args`, its output appended to `log`, holding `lock` (the run's).
+pid_t launch(const std::string& binary, const std::vector<std::string>& args, const fs::path& log,
+             const RunDirLock& lock) {
   const pid_t pid = fork();
   if (pid != 0) return pid;
+  lock.pass_to_child();
   FILE* out = std::fopen(log.c_str(), "a");
   if (out) {
     dup2(fileno(out), STDOUT_FILENO);
@@ -125,9 +129,10 @@ bool run_finished(const SweepConfig& sweep, const SweepRun& run) {
   const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
   const auto count = [&](const char* key) {
     return j.is_object() && j.contains(key) && j[key].is_number_integer() ? j[key].get<int64_t>()
-                                                                            : int64_t{-1};
+                                                                          : int64_t{-1};
   };
-  return count("steps") >= sweep.steps || (sweep.episodes > 0 && count("episodes") >= sweep.episodes);
+  return count("steps") >= sweep.steps ||
+         (sweep.episodes > 0 && count("episodes") >= sweep.episodes);
 }
 
 uint64_t sweep_digest(const SweepConfig& s) {
@@ -216,8 +221,23 @@ SweepResult run_sweep(const SweepConfig& sweep, const std::vector<SweepRun>& run
     }
     while (!stop && next < total && static_cast<int>(running.size()) < jobs) {
       const SweepRun& t = queue[next++];
-      fs::create_directories(fs::path(t.dir).parent_path());
-      running[launch(binary, arguments(sweep, t), t.log)] = t;
+      // The run's lock, taken here and handed to its process: another sweep of the same file
+      // that got there first keeps the run, and this one leaves it to that one.
+      fs::create_directories(t.dir);
+      std::unique_ptr<RunDirLock> lock;
+      try {
+        lock = std::make_unique<RunDirLock>(t.dir);
+      } catch (const RunDirInUse&) {
+        ++result.busy;
+        std::fprintf(stderr, "%ssweep: %s is in use by another process; skipped\n", tty ? "\n" : "",
+                     t.label().c_str());
+        continue;
+      }
+      if (run_finished(sweep, t)) {  // by the other sweep, since the queue was made
+        ++result.skipped;
+        continue;
+      }
+      running[launch(binary, arguments(sweep, t), t.log, *lock)] = t;
     }
     if (stop && next < total) next = total;  // queued runs stay for the next sweep
     int status = 0;

@@ -261,8 +261,9 @@ void Trainer::restore(const Checkpoint& c) {
     try {
       top_->restore(c.value("accelerator"));
     } catch (const nlohmann::json::exception&) {
-      c.refuse("'accelerator' is not the accelerator's counters as td3sim writes them (a value "
-               "is missing or of another type)");
+      c.refuse(
+          "'accelerator' is not the accelerator's counters as td3sim writes them (a value "
+          "is missing or of another type)");
     }
     cycles_rows_ = c.integer("cycles_rows", 0, kMax);
     csv_rows_.push_back({"cycles.csv", cycles_rows_});

@@ -22,7 +22,7 @@ const std::string kLong(300, 'x');
 const std::string kShown = std::string(40, 'x') + "...";
 const std::string kTooLong =
     ": file name longer than 255 bytes (allowed: file names of at most "
-    "255 bytes, paths of at most 4095)";
+    "255 bytes, paths of at most 4095, no control characters)";
 
 fs::path write(const fs::path& dir, const std::string& name, const std::string& text) {
   fs::create_directories(dir);

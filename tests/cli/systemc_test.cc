@@ -375,7 +375,7 @@ TEST(SystemC, DseEstimatesEveryGridPointAndMarksTheParetoFront) {
   ASSERT_EQ(code, 0);
   const Csv csv = read_csv(dir / "tiny.csv");
   EXPECT_EQ(csv.header,
-            "\"hw.array.rows,hw.array.cols\",\"hw.array.count\",fips,power_w,fips_per_w,"
+            "\"hw.array.rows,hw.array.cols\",hw.array.count,fips,power_w,fips_per_w,"
             "ff,lut,bram36,dsp,fits,pareto_fips_dsp");
   const std::vector<std::vector<double>>& rows = csv.rows;
   ASSERT_EQ(rows.size(), 4u);

@@ -333,7 +333,7 @@ TEST_F(ConfigTest, OverlongFileNamesAreRefusedNamingTheKey) {
   const std::string shown = std::string(40, 'x') + "...";
   const std::string rule =
       "file name longer than 255 bytes (allowed: file names of at most 255 bytes, paths of at "
-      "most 4095)";
+      "most 4095, no control characters)";
   const std::string run = write("run.yaml", "seed: 1\nhw: {include: " + name + ".yaml}\n");
   EXPECT_EQ(error_of(run), run + ":2: hw.include: '" + shown + "': " + rule);
   const std::string shorthand = write("short.yaml", "env: " + name + ".yaml\n");
