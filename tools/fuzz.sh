@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# A longer fuzz run of the config loader and --set than CI's (tools/fuzz_config.py): N seeded
-# mutated inputs (default 10000, about 8 minutes here), failing ones saved for the corpus.
+# A longer fuzz run of td3sim's inputs than CI's (tools/fuzz_config.py: config files, --set,
+# sweep, DSE, calibration and paper files, damaged sweep and results directories): N seeded
+# mutated inputs (default 10000, about 12 minutes here), failing ones saved for the corpus.
 #   tools/fuzz.sh [N] [SEED]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,5 +1,7 @@
 #include "top/dse.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -41,6 +43,8 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
   };
   std::vector<Point> points;
   std::vector<size_t> index(d.grid.size(), 0);
+  size_t total = 1;
+  for (const auto& [keys, values] : d.grid) total *= values.size();
   for (bool more = true; more;) {
     Point p;
     std::string cmd = "--cpu-iterations 0 --env " + shell_quote(d.env) + " --variant " +
@@ -56,8 +60,7 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
         cmd += " --set " + shell_quote(k + "=" + v);
       }
     }
-    std::fprintf(stderr, "dse %s: point %zu: %s\n", d.name.c_str(), points.size() + 1,
-                 label.c_str());
+    spdlog::info("dse {}: point {} of {}: {}", d.name, points.size() + 1, total, label);
     const json r = estimate_in_child(binary, cmd, "dse " + d.name + ": point " + label);
     p.fips = r["fips"];
     p.watts = r["power"]["total_w"];

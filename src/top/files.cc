@@ -17,7 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const std::string& what, const std::string& path) {
-  throw FileError("cannot " + what + " '" + path + "': " + std::strerror(errno));
+  const int error = errno;
+  throw FileError("cannot " + what + " '" + path + "': " + std::strerror(error), error);
 }
 
 void write_all(int fd, std::string_view bytes, const std::string& path) {
@@ -129,6 +130,21 @@ std::string read_regular(const std::string& path, size_t tail) {
 
 std::string read_file(const std::string& path) {
   return read_regular(path, 0);
+}
+
+bool FileError::machine_failure() const {
+  switch (error_) {
+    case ENOSPC:
+    case EDQUOT:
+    case EFBIG:
+    case EIO:
+    case ENOMEM:
+    case EMFILE:
+    case ENFILE:
+      return true;
+    default:
+      return false;
+  }
 }
 
 std::optional<std::string> read_if_regular(const std::string& path, size_t tail) {

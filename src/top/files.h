@@ -15,11 +15,19 @@
 
 namespace td3sim {
 
-// A file that cannot be read or written (a full disk, a missing directory): names the file and
-// the system's reason. Not bad input, so the command line gives exit code 1.
+// A file that cannot be read or written: names the file and the system's reason (`error`, the
+// errno; 0 for a file of the wrong kind, a FIFO say). The machine's failure (a full disk, a
+// file-size limit, an I/O error: exit code 1) or a path that cannot be used (a folder where the
+// file goes, a missing folder: bad input, exit code 2), as machine_failure() tells.
 class FileError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit FileError(const std::string& what, int error = 0)
+      : std::runtime_error(what), error_(error) {}
+  int error() const { return error_; }
+  bool machine_failure() const;
+
+ private:
+  int error_;
 };
 
 // Writes `bytes` to `path` (created or truncated) and fsyncs it. Throws FileError on any

@@ -788,8 +788,8 @@ int sc_main(int argc, char** argv) {
     return fail("error", e.what(), 2);
   } catch (const td3sim::RunDirInUse& e) {
     return fail("error", e.what(), 2);
-  } catch (const td3sim::FileError& e) {  // the machine, not the input: a full disk, say
-    return fail("error", e.what(), 1);
+  } catch (const td3sim::FileError& e) {  // the machine's fault (a full disk) or the path's
+    return fail("error", e.what(), e.machine_failure() ? 1 : 2);
   } catch (const std::filesystem::filesystem_error& e) {
     // A path that cannot be used (a file where a folder must be, too long, a loop of links) is
     // the input's fault; a disk that fails or is full is the machine's.

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "env_bridge/environment.h"
@@ -409,7 +410,7 @@ namespace {
 
 nlohmann::json estimate_design(const std::string& binary, const std::string& design,
                                const std::string& variant, int iterations) {
-  std::fprintf(stderr, "report: estimating %s (%s)\n", design.c_str(), variant.c_str());
+  spdlog::info("report: estimating {} ({})", design, variant);
   return estimate_in_child(binary,
                            "--env hopper -n " + std::to_string(iterations) + " --hw " +
                                shell_quote("u50/" + design) + " --variant " + shell_quote(variant),
@@ -421,6 +422,50 @@ double row_value(const nlohmann::json& r, const std::string& row) {
   if (row == "power_w") return r["power"]["total_w"];
   if (row == "fips_per_w") return r["power"]["fips_per_w"];
   return r["resources"]["total"][row];
+}
+
+// Tables III and IV as the report reads them, checked before any design is estimated: each a
+// map with a title, its columns, each design's variant, and rows the model gives (fips,
+// power_w, fips_per_w or a resource), each a map of numbers.
+void check_hardware_tables(const YAML::Node& paper, const std::string& file) {
+  const std::set<std::string> rows = {"fips", "power_w", "fips_per_w", "ff",
+                                      "lut",  "bram36",  "dsp",        "uram"};
+  for (const char* name : {"table3", "table4"}) {
+    const YAML::Node t = paper[name];
+    const auto where = [&](const YAML::Node& n) {
+      return file + (n.Mark().is_null() ? "" : ":" + std::to_string(n.Mark().line + 1)) + ": " +
+             name;
+    };
+    if (!t.IsMap() || !t["title"].IsScalar() || !t["columns"].IsSequence() ||
+        !t["variants"].IsMap() || !t["paper"].IsMap()) {
+      throw ConfigError(where(t) +
+                        ": expected a map of title, columns (a list), variants and "
+                        "paper (maps)");
+    }
+    for (const auto& c : t["columns"]) {
+      if (!c.IsScalar()) throw ConfigError(where(c) + ": columns: expected design names");
+    }
+    for (const auto& v : t["variants"]) {
+      if (!v.second.IsScalar()) {
+        throw ConfigError(where(v.second) + ": variants: expected a variant name per design");
+      }
+    }
+    for (const auto& row : t["paper"]) {
+      const std::string r = row.first.Scalar();
+      if (!rows.count(r) || !row.second.IsMap()) {
+        throw ConfigError(where(row.first) + ": paper: row '" + printable(r, 40) +
+                          "' (allowed: a map of numbers for fips, power_w, fips_per_w, ff, lut, "
+                          "bram36, dsp or uram)");
+      }
+      for (const auto& cell : row.second) {
+        double v = 0;
+        if (!cell.second.IsScalar() || !YAML::convert<double>::decode(cell.second, v)) {
+          throw ConfigError(where(cell.second) + ": paper: " + r + ": expected a number, got " +
+                            printable(YAML::Dump(cell.second), 40));
+        }
+      }
+    }
+  }
 }
 
 const char* row_format(const std::string& row) {
@@ -470,6 +515,7 @@ namespace {
 ReportResult hardware_report(const std::string& out_dir, const std::string& paper_file,
                              const std::string& binary, int iterations, const TorchPeer& torch) {
   const YAML::Node paper = read_yaml_file(paper_file, "paper tables");
+  check_hardware_tables(paper, paper_file);
   fs::create_directories(out_dir);
   ReportResult out;
   std::map<std::string, nlohmann::json> runs;  // design -> estimate
