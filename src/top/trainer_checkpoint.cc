@@ -31,10 +31,9 @@ std::vector<const char*> Trainer::csv_files() const {
 
 Trainer::Snapshot Trainer::capture(int64_t protect) {
   port_->fence();  // what is in flight takes effect on the agent first
-  Trainer& self = *this;
   Snapshot s;
   s.step = step_;
-  self.for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
+  for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
     for (const Matrix& x : matrices(d)) {
       s.floats.push_back({name + x.suffix,
                           {x.m->rows(), x.m->cols()},
@@ -47,7 +46,7 @@ Trainer::Snapshot Trainer::capture(int64_t protect) {
     s.doubles.push_back({name, {static_cast<int64_t>(v->size())}, *v});
   }
 
-  td3::ReplayBuffer& rb = self.agent_.replay();
+  td3::ReplayBuffer& rb = agent_.replay();
   s.replay_size = rb.size();
   const int width = static_cast<int>(td3::transition_words(rb.obs_dim(), rb.act_dim()));
   for (int64_t i = 0; i < std::min<int64_t>(protect, rb.capacity()); ++i) {
@@ -78,8 +77,8 @@ Trainer::Snapshot Trainer::capture(int64_t protect) {
                 {"critic_steps", agent_.critic_steps()},
                 {"replay_size", rb.size()},
                 {"replay_next", rb.next()},
-                {"rounding_rng", self.agent_.rounding_rng().state()}};
-  for (td3::RandomSource* r : self.agent_.random_sources())
+                {"rounding_rng", agent_.rounding_rng().state()}};
+  for (td3::RandomSource* r : agent_.random_sources())
     m["agent"]["random_sources"].push_back(r->save());
   m["env"] = {
       {"time", es.time}, {"x_last", es.x_last}, {"episode_step", es.episode_step}, {"rng", es.rng}};

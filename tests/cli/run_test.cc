@@ -92,19 +92,25 @@ const Flow kFlows[] = {{"overlapped", ""},  // the default hardware, configs/hw/
 
 class Resume : public testing::TestWithParam<Flow> {};
 
-// The budget ends at step 437, between two evaluations (every 150 steps), and at 300, on one.
+// The budget ends at step 437, between two evaluations (every 150 steps), and at 300, on one;
+// with a replay buffer of 400 transitions, the steps after 400 overwrite the oldest (in the
+// overlapped flow, rows the checkpoint of step 300 must still hold as they were).
 TEST_P(Resume, AfterABudgetStopIsBitExact) {
   const Flow& flow = GetParam();
-  const fs::path straight = fresh(std::string("straight_") + flow.name);
-  ASSERT_EQ(run(tiny(straight, 600) + flow.options), 0);
-  for (const int stop : {437, 300}) {
-    const fs::path split = fresh(std::string("split_") + flow.name + std::to_string(stop));
-    ASSERT_EQ(run(tiny(split, stop) + flow.options), 0);
-    ASSERT_EQ(run("run --resume " + split.string() + " --steps 600"), 0);
-    SCOPED_TRACE("stopped at " + std::to_string(stop));
-    expect_same_results(straight, split, std::string(flow.name) != "functional");
+  for (const std::string replay : {"", " --set td3.replay_capacity=400"}) {
+    SCOPED_TRACE(replay.empty() ? "a replay buffer larger than the run" : replay);
+    const std::string options = flow.options + replay;
+    const fs::path straight = fresh(std::string("straight_") + flow.name);
+    ASSERT_EQ(run(tiny(straight, 600) + options), 0);
+    for (const int stop : {437, 300}) {
+      const fs::path split = fresh(std::string("split_") + flow.name + std::to_string(stop));
+      ASSERT_EQ(run(tiny(split, stop) + options), 0);
+      ASSERT_EQ(run("run --resume " + split.string() + " --steps 600"), 0);
+      SCOPED_TRACE("stopped at " + std::to_string(stop));
+      expect_same_results(straight, split, std::string(flow.name) != "functional");
+    }
+    EXPECT_NE(read(straight / "eval.csv"), "") << "non-empty comparison";
   }
-  EXPECT_NE(read(straight / "eval.csv"), "") << "non-empty comparison";
 }
 
 // SIGINT and SIGTERM at an arbitrary step (half way through, by the straight run's time).
