@@ -652,7 +652,7 @@ class Fuzz:
         for path in tree(self.case, "so"):  # the same bytes every time: no timings, no pids
             if path.name in ("summary.json", ".lock") or path.suffix == ".log":
                 text = re.sub(r'(_this_session": )[0-9.e+-]+', r"\g<1>1", path.read_text())
-                text = re.sub(r"[0-9]+ it/s", "1 it/s", text)
+                text = re.sub(r"[0-9]+ steps/s", "1 steps/s", text)
                 path.write_text("0" if path.name == ".lock" else text)
         pristine = self.top / "pristine_sweep"
         shutil.copytree(self.case, pristine, symlinks=True)

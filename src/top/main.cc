@@ -26,6 +26,7 @@
 #include "top/calibrate.h"
 #include "top/config.h"
 #include "top/dse.h"
+#include "top/files.h"
 #include "top/report.h"
 #include "top/rollout.h"
 #include "top/run_dir.h"
@@ -188,6 +189,30 @@ CLI::Option* add_choice(CLI::App& cmd, const std::string& flags, std::string& ta
 
 std::atomic<bool> g_stop{false};
 
+// What a finished run's summary.json says, in one line: its learning performance and, with the
+// SystemC model, the accelerator's FIPS, power, FIPS/W and whether the design fits.
+std::string summary_line(const std::string& run_dir) {
+  const nlohmann::json s = nlohmann::json::parse(read_file(run_dir + "/summary.json"));
+  const nlohmann::json& lp = s["learning_performance"];
+  char line[400];
+  const int64_t evaluations = s.value("evaluations", int64_t{0});
+  int n =
+      std::snprintf(line, sizeof line, "learning performance %s (max over %lld evaluation%s)",
+                    lp.is_number() ? std::to_string(std::lround(lp.get<double>())).c_str() : "none",
+                    static_cast<long long>(evaluations), evaluations == 1 ? "" : "s");
+  if (s.contains("accelerator")) {
+    const nlohmann::json& a = s["accelerator"];
+    const nlohmann::json& r = a["resources"];
+    const std::string fits = r["fits"].get<bool>()
+                                 ? "fits the " + r["device"].get<std::string>()
+                                 : "DOES NOT FIT the " + r["device"].get<std::string>();
+    std::snprintf(line + n, sizeof line - n, "; %.1f FIPS, %.2f W, %.1f FIPS/W; %s",
+                  a["fips"].get<double>(), a["power"]["total_w"].get<double>(),
+                  a["power"]["fips_per_w"].get<double>(), fits.c_str());
+  }
+  return line;
+}
+
 int run_learning(const ConfigOptions& options, const std::string& resume_dir, bool force) {
   Config config;
   RunDir dir;
@@ -245,7 +270,7 @@ int run_learning(const ConfigOptions& options, const std::string& resume_dir, bo
                 dir.path.c_str(), dir.path.c_str());
     return 130;
   }
-  std::printf("finished; results in %s\n", dir.path.c_str());
+  std::printf("finished; results in %s\n%s\n", dir.path.c_str(), summary_line(dir.path).c_str());
   return 0;
 }
 
@@ -288,6 +313,9 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
   env::Environment::make(config.env);  // a bad model fails before anything runs
   if (fill < 0) fill = config.td3.batch_size;
   const nlohmann::json r = estimate(config, iterations, fill, cpu_iterations);
+  if (const std::string misfit = design_misfit(r["resources"]); !misfit.empty()) {
+    spdlog::warn("estimate: {}", misfit);
+  }
   if (as_json) {
     std::printf("%s\n", r.dump(2).c_str());
     return 0;

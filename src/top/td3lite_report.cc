@@ -1,6 +1,7 @@
 // The accelerator's side of summary.json: FIPS, time by phase and by unit, utilisation, buffers,
 // resources and power, all built from the top's one list of units (Td3liteTop::units_).
 #include "top/td3lite_top.h"
+#include "top/train.h"
 
 namespace td3sim {
 
@@ -129,6 +130,20 @@ json Td3liteTop::resources() const {
       {"units", units},           {"total", as_json(total)},    {"device", config_.hw.device.name},
       {"capacity", as_json(cap)}, {"utilisation", utilisation}, {"fits", over.empty()},
       {"over_capacity", over}};
+}
+
+std::string design_misfit(const json& resources) {
+  if (resources.value("fits", true)) return "";
+  std::string over;
+  for (const auto& name : resources["over_capacity"]) {
+    char part[64];
+    std::snprintf(part, sizeof part, "%s%s %.0f%%", over.empty() ? "" : ", ",
+                  name.get<std::string>().c_str(),
+                  100.0 * resources["utilisation"][name.get<std::string>()].get<double>());
+    over += part;
+  }
+  return "the design does not fit the " + resources["device"].get<std::string>() + ": " + over +
+         " of its capacity";
 }
 
 json Td3liteTop::power() const {

@@ -106,6 +106,7 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   double fips() const;
   // FF, LUT, BRAM36 and DSP per module, the shell, the total and the device's capacity.
   nlohmann::json resources() const;
+
   // Static plus each module's energy per action × its actions in the training iterations over
   // their simulated time (the window of fips(); random start steps are outside it), in W, and
   // FIPS per W.

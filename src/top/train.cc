@@ -63,6 +63,19 @@ float max_action(const env::Environment& env) {
 }
 
 bool Trainer::run(const TrainOptions& options) {
+  if (config_.td3.start_steps >= config_.run.steps) {
+    spdlog::warn(
+        "run: td3.start_steps is {} and the run stops at step {}: every step takes a random "
+        "action and no training iteration runs, so nothing is learnt{} (raise --steps or lower "
+        "td3.start_steps)",
+        config_.td3.start_steps, config_.run.steps, top_ ? " and the accelerator's FIPS is 0" : "");
+  }
+  if (top_) {
+    if (const std::string misfit = design_misfit(top_->resources()); !misfit.empty()) {
+      spdlog::warn("run: {} (the model runs it all the same; td3sim estimate shows the units)",
+                   misfit);
+    }
+  }
   bool finished = false;
   if (top_) {
     top_->run([&] { finished = loop(options); });
@@ -75,6 +88,8 @@ bool Trainer::run(const TrainOptions& options) {
 bool Trainer::loop(const TrainOptions& options) {
   if (options.resume) {
     load_checkpoint();
+    spdlog::info("run: resumed at step {} of {} (episode {}, {} training iterations done)", step_,
+                 config_.run.steps, episode_, agent_.iterations());
   } else {
     write_file_atomic((dir_ / "metrics.csv").string(), kMetricsHeader);
     write_file_atomic((dir_ / "eval.csv").string(), kEvalHeader);
@@ -210,7 +225,7 @@ void Trainer::show_progress(double seconds, int64_t steps_done) {
     }
   }
   std::fprintf(stderr,
-               "%sstep %lld/%lld  episode %s  last return %.1f  eval %.1f  %.0f it/s  "
+               "%sstep %lld/%lld  episode %s  last return %.1f  eval %.1f  %.0f steps/s  "
                "ETA %02d:%02d:%02d%s",
                isatty(2) ? "\r" : "", static_cast<long long>(step_),
                static_cast<long long>(config_.run.steps), episodes.c_str(), last_return_,

@@ -48,4 +48,8 @@ nlohmann::json estimate(const Config& config, int64_t iterations, int64_t fill,
 // `iterations` timed full iterations (decide, MuJoCo step, store, train), wall clock.
 double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations);
 
+// "the design does not fit the <device>: lut 319% of its capacity" for the accelerator's
+// resources (its report's "resources") when they do not fit; "" when they do.
+std::string design_misfit(const nlohmann::json& resources);
+
 }  // namespace td3sim

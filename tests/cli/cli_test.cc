@@ -194,5 +194,52 @@ TEST(Cli, SinePolicyWithoutResetNoiseMatchesAHandWrittenLoop) {
   EXPECT_EQ(std::stod(ret), total);
 }
 
+// No silent pitfalls: a run that will train nothing, and a design that does not fit, say so
+// at the start; a finished run ends with one line of what it reached.
+TEST(Cli, RunWarnsOfNoTrainingAndOfADesignThatDoesNotFitAndEndsWithASummary) {
+  const fs::path dir = fresh_dir("run_warnings");
+  const std::string tiny =
+      " --env hopper --steps 200 --set td3.hidden=[16,16] --set run.eval_episodes=1";
+  const Result random = run("run" + tiny + " --out " + (dir / "random").string());
+  ASSERT_EQ(random.code, 0) << random.err;
+  EXPECT_NE(random.err.find("[warning] run: td3.start_steps is 25000 and the run stops at step "
+                            "200: every step takes a random action and no training iteration runs"),
+            std::string::npos)
+      << random.err;
+  EXPECT_EQ(random.err.find("does not fit"), std::string::npos) << "TD3lite on its own design";
+  EXPECT_NE(random.out.find("\nlearning performance "), std::string::npos) << random.out;
+  EXPECT_NE(random.out.find(" FIPS, "), std::string::npos) << random.out;
+  EXPECT_NE(random.out.find("FIPS/W; fits the Alveo U50\n"), std::string::npos) << random.out;
+
+  // fp32 PEs on TD3lite's design: over the U50's LUTs.
+  const Result ori = run("run" + tiny + " --variant td3_ori --set td3.start_steps=100 --out " +
+                         (dir / "ori").string());
+  ASSERT_EQ(ori.code, 0) << ori.err;
+  EXPECT_EQ(ori.err.find("no training iteration runs"), std::string::npos) << ori.err;
+  EXPECT_NE(ori.err.find("[warning] run: the design does not fit the Alveo U50: "),
+            std::string::npos)
+      << ori.err;
+  EXPECT_NE(ori.out.find("DOES NOT FIT the Alveo U50\n"), std::string::npos) << ori.out;
+  const Result estimate = run(
+      "estimate --env hopper --variant td3_ori -n 1 --cpu-iterations 0 --set td3.hidden=[16,16]");
+  ASSERT_EQ(estimate.code, 0) << estimate.err;
+  EXPECT_NE(estimate.err.find("[warning] estimate: the design does not fit the Alveo U50: "),
+            std::string::npos)
+      << estimate.err;
+
+  const Result functional =
+      run("run" + tiny + " --model functional --out " + (dir / "functional").string());
+  ASSERT_EQ(functional.code, 0) << functional.err;
+  EXPECT_NE(functional.out.find("\nlearning performance "), std::string::npos);
+  EXPECT_EQ(functional.out.find("FIPS"), std::string::npos) << "no accelerator, no FIPS";
+  // A resume says where it resumed (the golden agent checkpoints the step it stops at).
+  const Result resumed =
+      run("--log-level info run --resume " + (dir / "functional").string() + " --steps 300");
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("[info] run: resumed at step 200 of 300 (episode "), std::string::npos)
+      << resumed.err;
+  EXPECT_NE(resumed.err.find(" steps/s "), std::string::npos) << "the rate names its unit";
+}
+
 }  // namespace
 }  // namespace td3sim
