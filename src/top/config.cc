@@ -216,22 +216,24 @@ void visit(V& v, HostConfig& c) {
   v.field("step_time", c.step_time, OneOf{step_time_names()});
 }
 
+// FF, LUT, BRAM36 and DSP of at least `least` each; URAM288 optional (0: none).
+template <class V>
+void visit_resources(V& v, modules::Resources& c, double least) {
+  v.field("ff", c.ff, Range{least, 1e9});
+  v.field("lut", c.lut, Range{least, 1e9});
+  v.field("bram36", c.bram36, Range{least, 1e9});
+  v.field("dsp", c.dsp, Range{least, 1e9});
+  v.field("uram", c.uram, Range{0, 1e9}, Optional{});
+}
+
 template <class V>
 void visit(V& v, modules::Resources& c) {
-  v.field("ff", c.ff, Range{0, 1e9});
-  v.field("lut", c.lut, Range{0, 1e9});
-  v.field("bram36", c.bram36, Range{0, 1e9});
-  v.field("dsp", c.dsp, Range{0, 1e9});
-  v.field("uram", c.uram, Range{0, 1e9}, Optional{});  // 0: none
+  visit_resources(v, c, 0);
 }
 
 template <class V>
 void visit(V& v, modules::DeviceCapacity& c) {
-  v.field("ff", c.ff, Range{1, 1e9});
-  v.field("lut", c.lut, Range{1, 1e9});
-  v.field("bram36", c.bram36, Range{1, 1e9});
-  v.field("dsp", c.dsp, Range{1, 1e9});
-  v.field("uram", c.uram, Range{0, 1e9}, Optional{});  // 0: none
+  visit_resources(v, c, 1);  // a device holds some of each
 }
 
 template <class V>

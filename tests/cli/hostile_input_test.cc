@@ -56,6 +56,13 @@ void write(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;
 }
 
+// A tiny Hopper agent's `td3sim run` into `out`, with `extra` options.
+std::string tiny_run(const fs::path& out, const std::string& extra = "") {
+  return "run --env hopper --steps 300 --set td3.start_steps=100 --set td3.hidden=[16,16]"
+         " --set td3.batch_size=8 --out " +
+         out.string() + extra;
+}
+
 // A sweep file of tiny functional runs on Hopper into DIR/runs; `extra` adds lines.
 fs::path sweep_file(const fs::path& dir, const std::string& extra = "",
                     const std::string& seeds = "[0]") {
@@ -246,11 +253,7 @@ TEST(HostileInput, DamagedSlurmRecordsAndManifests) {
 // A checkpoint manifest re-signed with a value of the wrong type names the key.
 TEST(HostileInput, AManifestValueOfTheWrongTypeNamesItsKey) {
   const fs::path dir = fresh("manifest_type");
-  const std::string run =
-      "run --env hopper --steps 300 --set td3.start_steps=100"
-      " --set td3.hidden=[16,16] --set td3.batch_size=8 --out " +
-      (dir / "r").string();
-  ASSERT_EQ(td3sim(run).code, 0);
+  ASSERT_EQ(td3sim(tiny_run(dir / "r")).code, 0);
   // The manifest's own checksum is FNV-1a over its compact, key-sorted dump without "checksum".
   const fs::path m = dir / "r" / "checkpoint" / "manifest.json";
   nlohmann::json j = nlohmann::json::parse(testing_support::read(m));
@@ -270,11 +273,7 @@ TEST(HostileInput, AManifestValueOfTheWrongTypeNamesItsKey) {
 
 TEST(HostileInput, FifosAreRefusedNotWaitedOn) {
   const fs::path dir = fresh("fifos");
-  const std::string run =
-      "run --env hopper --model functional --steps 300"
-      " --set td3.start_steps=100 --set td3.hidden=[16,16] --out " +
-      (dir / "r").string();
-  ASSERT_EQ(td3sim(run).code, 0);
+  ASSERT_EQ(td3sim(tiny_run(dir / "r", " --model functional")).code, 0);
   const fs::path weights = dir / "r" / "checkpoint" / "actor_l0_w.npy";
   fs::remove(weights);
   ASSERT_EQ(mkfifo(weights.c_str(), 0644), 0);
@@ -343,20 +342,12 @@ TEST(HostileInput, LesserFindings) {
   // A device without FFs cannot hold a design.
   expect_refused(td3sim("config --set hw.device.capacity.ff=0"), "hw.device.capacity.ff");
   // --resume continues where the run is.
-  const std::string run =
-      "run --env hopper --model functional --steps 200"
-      " --set td3.start_steps=100 --set td3.hidden=[16,16] --out " +
-      (dir / "r").string();
-  ASSERT_EQ(td3sim(run).code, 0);
+  ASSERT_EQ(td3sim(tiny_run(dir / "r", " --model functional")).code, 0);
   expect_refused(
       td3sim("run --resume " + (dir / "r").string() + " --out " + (dir / "elsewhere").string()),
       "no --out with --resume");
   // Past a file-size limit a run fails naming the file (exit 1), rather than dying of SIGXFSZ.
-  const Result big = td3sim(
-      "run --env hopper --model functional --steps 300"
-      " --set td3.start_steps=100 --set td3.hidden=[16,16] --out " +
-          (dir / "big").string(),
-      30, "ulimit -f 40;");
+  const Result big = td3sim(tiny_run(dir / "big", " --model functional"), 30, "ulimit -f 40;");
   EXPECT_EQ(big.code, 1) << big.err;
   EXPECT_NE(big.err.find("td3sim: error: "), std::string::npos) << big.err;
 }
