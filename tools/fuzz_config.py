@@ -105,7 +105,9 @@ class Runner:
         self.counts = {}
         self.failures = []
         # A sanitizer build reserves terabytes of address space: no cap there.
-        sanitized = b"AddressSanitizer" in pathlib.Path(binary).read_bytes()
+        # (gcc links the runtime as libasan.so: the binary names it and __asan_init.)
+        data = pathlib.Path(binary).read_bytes()
+        sanitized = any(s in data for s in (b"AddressSanitizer", b"__asan_init", b"libasan.so"))
         self.memory = 0 if sanitized else memory_mib << 20
         self.env = {k: v for k, v in os.environ.items() if not k.startswith("SLURM_")}
         self.env["PATH"] = f"{bin_dir}:{self.env.get('PATH', '/usr/bin:/bin')}"

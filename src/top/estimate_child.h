@@ -17,7 +17,8 @@ std::string shell_quote(const std::string& s);
 std::string run_child(const std::string& cmd, const std::string& what, int* exit_code = nullptr);
 
 // Runs `binary --log-level error estimate --json <args>` (args already quoted) and returns its
-// report. Throws ConfigError "<what>: <the first line it printed>" when it fails.
+// report. Throws "<what>: <the first line it printed>": ConfigError when the child refused its
+// input (exit 2), std::runtime_error when it failed otherwise.
 nlohmann::json estimate_in_child(const std::string& binary, const std::string& args,
                                  const std::string& what);
 

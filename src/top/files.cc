@@ -100,10 +100,15 @@ std::string read_regular(const std::string& path, size_t tail) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) fail("open", path);
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) ||
-      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK) != 0) {
+  if (::fstat(fd, &st) != 0 || ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK) != 0) {
+    const int saved = errno;
     ::close(fd);
-    throw FileError("cannot read '" + path + "': not a regular file");
+    errno = saved;
+    fail("read", path);
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw FileError("cannot read '" + path + "': not a regular file (allowed: a regular file)");
   }
   if (tail > 0 && st.st_size > static_cast<off_t>(tail)) {
     ::lseek(fd, st.st_size - static_cast<off_t>(tail), SEEK_SET);
@@ -133,7 +138,11 @@ std::string read_file(const std::string& path) {
 }
 
 bool FileError::machine_failure() const {
-  switch (error_) {
+  return machine_errno(error_);
+}
+
+bool machine_errno(int error) {
+  switch (error) {
     case ENOSPC:
     case EDQUOT:
     case EFBIG:
@@ -152,7 +161,8 @@ std::optional<std::string> read_if_regular(const std::string& path, size_t tail)
   if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return std::nullopt;
   try {
     return read_regular(path, tail);
-  } catch (const FileError&) {  // replaced since, or unreadable
+  } catch (const FileError& e) {     // replaced since, or unreadable: absent; but a machine's
+    if (e.machine_failure()) throw;  // failure is no absence
     return std::nullopt;
   }
 }
@@ -185,13 +195,14 @@ int inherited_lock(const std::string& path) {
   if (text == nullptr) return -1;
   const int fd = std::atoi(text);
   ::unsetenv(kInheritedLock);
-  struct stat mine {
-  }, theirs{};
-  if (fd <= STDERR_FILENO || ::fstat(fd, &mine) != 0 || ::stat(path.c_str(), &theirs) != 0 ||
-      mine.st_dev != theirs.st_dev || mine.st_ino != theirs.st_ino) {
+  struct stat mine {};
+  if (fd <= STDERR_FILENO || ::fstat(fd, &mine) != 0) return -1;
+  ::fcntl(fd, F_SETFD, FD_CLOEXEC);  // ours or not, it goes no further
+  struct stat theirs {};
+  if (::stat(path.c_str(), &theirs) != 0 || mine.st_dev != theirs.st_dev ||
+      mine.st_ino != theirs.st_ino) {
     return -1;
   }
-  ::fcntl(fd, F_SETFD, FD_CLOEXEC);
   return fd;
 }
 
@@ -220,6 +231,10 @@ RunDirLock::RunDirLock(const std::string& dir) {
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
+    const int saved = errno;
+    ::close(fd_);  // and with it the lock: the object is not made
+    fd_ = -1;
+    errno = saved;
     fail("write the lock file", path);
   }
 }

@@ -19,6 +19,10 @@ namespace td3sim {
 // errno; 0 for a file of the wrong kind, a FIFO say). The machine's failure (a full disk, a
 // file-size limit, an I/O error: exit code 1) or a path that cannot be used (a folder where the
 // file goes, a missing folder: bad input, exit code 2), as machine_failure() tells.
+// Whether an errno is the machine's failure (a full disk or quota, a file-size limit, an I/O
+// error, out of memory or descriptors) rather than a path that cannot be used.
+bool machine_errno(int error);
+
 class FileError : public std::runtime_error {
  public:
   explicit FileError(const std::string& what, int error = 0)

@@ -8,7 +8,6 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <csignal>
@@ -192,7 +191,7 @@ std::atomic<bool> g_stop{false};
 // What a finished run's summary.json says, in one line: its learning performance and, with the
 // SystemC model, the accelerator's FIPS, power, FIPS/W and whether the design fits.
 std::string summary_line(const std::string& run_dir) {
-  const nlohmann::json s = nlohmann::json::parse(read_file(run_dir + "/summary.json"));
+  nlohmann::json s = nlohmann::json::parse(read_file(run_dir + "/summary.json"));  // ours
   const nlohmann::json& lp = s["learning_performance"];
   char line[400];
   const int64_t evaluations = s.value("evaluations", int64_t{0});
@@ -246,7 +245,18 @@ int run_learning(const ConfigOptions& options, const std::string& resume_dir, bo
     stored.env = stored.variant = stored.hw = "";
     config = resumed.load();
     config.out_dir = resume_dir;
-    check_resume_config(stored.load(), config);
+    const Config before = stored.load();
+    check_resume_config(before, config);
+    // In the overlapped flow a checkpoint step is a fence, which moves the accelerator's
+    // timeline: a resume at another period would not give the cycles of the run it continues.
+    if (config.run.model == "systemc" && config.hw.flow == modules::Flow::overlapped &&
+        config.run.checkpoint_every != before.run.checkpoint_every) {
+      throw ConfigError("--resume: run.checkpoint_every " +
+                        std::to_string(config.run.checkpoint_every) + " (the run has " +
+                        std::to_string(before.run.checkpoint_every) +
+                        "; allowed: the same in hw.flow overlapped, whose checkpoints are "
+                        "fences that shape the accelerator's timeline)");
+    }
     check_memory(config);
   } else {
     config = options.load();
@@ -817,12 +827,16 @@ int sc_main(int argc, char** argv) {
   } catch (const td3sim::RunDirInUse& e) {
     return fail("error", e.what(), 2);
   } catch (const td3sim::FileError& e) {  // the machine's fault (a full disk) or the path's
-    return fail("error", e.what(), e.machine_failure() ? 1 : 2);
+    if (e.machine_failure()) return fail("error", e.what(), 1);
+    return fail("error",
+                std::string(e.what()) +
+                    " (allowed: a path td3sim can read and write, of the "
+                    "kind it expects)",
+                2);
   } catch (const std::filesystem::filesystem_error& e) {
     // A path that cannot be used (a file where a folder must be, too long, a loop of links) is
     // the input's fault; a disk that fails or is full is the machine's.
-    const int errno_value = e.code().value();
-    const bool machine = errno_value == ENOSPC || errno_value == EIO || errno_value == EDQUOT;
+    const bool machine = td3sim::machine_errno(e.code().value());
     const std::string path = e.path1().empty() ? "" : td3sim::printable(e.path1().string(), 200);
     return fail("error",
                 (path.empty() ? std::string() : "'" + path + "': ") + e.code().message() +

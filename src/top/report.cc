@@ -275,14 +275,14 @@ ReportResult learning_report(const std::string& runs_dir, const std::string& out
     const std::string seed = run.filename().string();
     const std::string variant = run.parent_path().filename().string();
     const std::string env = run.parent_path().parent_path().filename().string();
+    // "seed<digits>", the digits an int64_t: any other folder is not a sweep's layout.
     int64_t seed_number = 0;
-    const char* digits = seed.data() + 4;
-    const auto [end, ec] = std::from_chars(digits, seed.data() + seed.size(), seed_number);
-    if (seed.rfind("seed", 0) != 0 || seed.size() == 4 ||
-        !std::isdigit(static_cast<unsigned char>(*digits)) || ec != std::errc() ||
-        end != seed.data() + seed.size()) {
-      continue;  // not a sweep's layout
+    if (seed.size() <= 4 || seed.rfind("seed", 0) != 0 ||
+        !std::isdigit(static_cast<unsigned char>(seed[4]))) {
+      continue;
     }
+    const auto [end, ec] = std::from_chars(seed.data() + 4, seed.data() + seed.size(), seed_number);
+    if (ec != std::errc() || end != seed.data() + seed.size()) continue;
     // A run whose summary cannot be read or is not a finished run's is left out, said once.
     const auto text = read_if_regular(e.path().string());
     const nlohmann::json s = text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();

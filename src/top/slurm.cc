@@ -302,7 +302,7 @@ int submit_to_slurm(const SweepConfig& sweep, const std::string& sweep_file,
   int code = 0;
   const std::string printed = run_child(cmd, "sbatch", &code);
   const std::string first = printed.substr(0, printed.find('\n'));
-  if (code == 124) {
+  if (code == 124 || code == 137) {  // timeout's TERM, or the KILL after it
     throw ConfigError("sbatch did not answer in " + std::to_string(o.sbatch_timeout) +
                       " s (is slurmctld up? allowed: a cluster that answers, or a longer "
                       "--sbatch-timeout)");

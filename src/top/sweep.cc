@@ -223,14 +223,19 @@ SweepResult run_sweep(const SweepConfig& sweep, const std::vector<SweepRun>& run
       const SweepRun& t = queue[next++];
       // The run's lock, taken here and handed to its process: another sweep of the same file
       // that got there first keeps the run, and this one leaves it to that one.
-      fs::create_directories(t.dir);
       std::unique_ptr<RunDirLock> lock;
       try {
+        fs::create_directories(t.dir);
         lock = std::make_unique<RunDirLock>(t.dir);
       } catch (const RunDirInUse&) {
         ++result.busy;
         std::fprintf(stderr, "%ssweep: %s is in use by another process; skipped\n", tty ? "\n" : "",
                      t.label().c_str());
+        continue;
+      } catch (const std::exception& e) {  // a directory or lock file that cannot be made
+        ++result.failed;
+        std::fprintf(stderr, "%ssweep: %s failed: %s\n", tty ? "\n" : "", t.label().c_str(),
+                     printable(e.what(), 300).c_str());
         continue;
       }
       if (run_finished(sweep, t)) {  // by the other sweep, since the queue was made

@@ -303,32 +303,34 @@ json Td3liteTop::save() const {
 }
 
 void Td3liteTop::restore(const json& j) {
-  controller_.restore_stage_cycles(j["stage_cycles"]);
-  training_total_.stage_cycles = j["training_stage_cycles"];
-  training_total_.host_ps = j["training_host_ps"];
-  training_total_.pcie_ps = j["training_pcie_ps"];
+  // at(), not []: a const json has no value for a missing key, and a crafted checkpoint may lack
+  // one (the trainer reports what at() throws).
+  controller_.restore_stage_cycles(j.at("stage_cycles"));
+  training_total_.stage_cycles = j.at("training_stage_cycles");
+  training_total_.host_ps = j.at("training_host_ps");
+  training_total_.pcie_ps = j.at("training_pcie_ps");
   // Checkpoints from before the elapsed time was kept were sequential: their phases add up.
   const auto elapsed = [this](const IterationTime& t) {
     return t.host_ps + t.pcie_ps + t.accelerator_cycles() * clock_.period_ps();
   };
   training_total_.elapsed_ps = j.value("training_elapsed_ps", elapsed(training_total_));
-  training_iterations_ = j["training_iterations"];
-  all_total_.stage_cycles = j["all_stage_cycles"];
-  all_total_.host_ps = j["all_host_ps"];
-  all_total_.pcie_ps = j["all_pcie_ps"];
+  training_iterations_ = j.at("training_iterations");
+  all_total_.stage_cycles = j.at("all_stage_cycles");
+  all_total_.host_ps = j.at("all_host_ps");
+  all_total_.pcie_ps = j.at("all_pcie_ps");
   all_total_.elapsed_ps = j.value("all_elapsed_ps", elapsed(all_total_));
-  all_iterations_ = j["all_iterations"];
-  host_ps_ = j["host_ps"];
-  pcie_.restore_link_ps(j["pcie_ps"]);
+  all_iterations_ = j.at("all_iterations");
+  host_ps_ = j.at("host_ps");
+  pcie_.restore_link_ps(j.at("pcie_ps"));
   using Named = std::map<std::string, uint64_t>;
   for (size_t u = 0; u < units_.size(); ++u) {
-    const json& saved = j["units"][units_[u].name];
-    units_[u].unit->stats().restore(saved["busy"], saved["actions"].get<Named>());
+    const json& saved = j.at("units").at(units_[u].name);
+    units_[u].unit->stats().restore(saved.at("busy"), saved.at("actions").get<Named>());
     // Checkpoints from before power was windowed have no training counts: they start from zero.
     const json& training = j.value("training_actions", json::object());
     modules::UnitStats counted;
     counted.restore(
-        0, training.contains(units_[u].name) ? training[units_[u].name].get<Named>() : Named{});
+        0, training.contains(units_[u].name) ? training.at(units_[u].name).get<Named>() : Named{});
     training_counts_[u] = counted.counts();
   }
   since_mark();  // the next iteration counts from the restored counters

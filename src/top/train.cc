@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include "td3/agent.h"
@@ -32,10 +33,9 @@ using env::to_double;
 using env::to_float;
 
 void truncate_csv(const fs::path& path, int64_t rows) {
-  std::ifstream in(path);
+  std::istringstream in(read_file(path.string()));  // checked as a regular file by check_csv
   std::string text, line;
   for (int64_t n = -1; n < rows && std::getline(in, line); ++n) text += line + "\n";
-  in.close();
   write_file_atomic(path.string(), text);
 }
 
@@ -118,11 +118,17 @@ bool Trainer::loop(const TrainOptions& options) {
 
     if (r.terminated || r.truncated) end_episode(r.terminated, r.truncated);
     if (step_ % config_.run.eval_every == 0) evaluate();
-    if (config_.run.checkpoint_every > 0 && step_ % config_.run.checkpoint_every == 0 &&
-        !budget_spent()) {
-      save_checkpoint();
+    if (fences_at(step_) && !budget_spent()) {
+      mark_drained();  // in the overlapped flow; nothing otherwise
+      const int64_t every = config_.run.checkpoint_every;
+      if (every > 0 && step_ % every == 0) {
+        if (drained_) {
+          write_checkpoint(*drained_);
+        } else {
+          save_checkpoint();
+        }
+      }
     }
-    if (fences_at(step_) && !budget_spent()) mark_drained();
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_progress).count() >=
         config_.run.progress_seconds) {
@@ -279,7 +285,14 @@ std::string gib(double bytes) {
 
 void check_memory(const Config& config) {
   const env::EnvSpec& spec = env::env_spec(config.env.name);
-  const td3::Agent::Memory need = td3::Agent::memory(config.td3, spec.obs_dim, spec.act_dim);
+  td3::Agent::Memory need = td3::Agent::memory(config.td3, spec.obs_dim, spec.act_dim);
+  if (config.run.model == "systemc" && config.hw.flow == modules::Flow::overlapped) {
+    // The trainer keeps the replay rows the steps until the next fence overwrite (trainer.h).
+    int64_t rows = std::min<int64_t>(config.run.eval_every, config.td3.replay_capacity);
+    if (config.run.checkpoint_every > 0) rows = std::min(rows, config.run.checkpoint_every);
+    need.replay += static_cast<double>(rows) * td3::transition_words(spec.obs_dim, spec.act_dim) *
+                   sizeof(float);
+  }
   const double have = available_memory();
   if (have <= 0 || need.replay + need.networks <= have) return;
   const bool replay = need.replay >= need.networks;

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 
 #include "top/files.h"
 #include "top/run_dir.h"
@@ -272,12 +273,12 @@ void Trainer::restore(const Checkpoint& c) {
 
 void Trainer::check_csv(const std::string& file, int64_t rows) const {
   const fs::path path = dir_ / file;
-  std::ifstream in(path);
+  std::istringstream in(read_if_regular(path.string()).value_or(""));
   std::string line;
-  if (!in || !std::getline(in, line)) {
+  if (!std::getline(in, line)) {
     throw ConfigError("--resume: " + path.string() +
-                      " is missing or empty (the checkpoint counts " + std::to_string(rows) +
-                      " rows of it; restore the file to resume)");
+                      " is missing, empty or not a regular file (the checkpoint counts " +
+                      std::to_string(rows) + " rows of it; restore the file to resume)");
   }
   if (line + "\n" != header_of(file)) {
     throw ConfigError("--resume: " + path.string() + " does not start with its header '" +

@@ -279,6 +279,11 @@ TEST(HostileInput, FifosAreRefusedNotWaitedOn) {
   ASSERT_EQ(mkfifo(weights.c_str(), 0644), 0);
   expect_refused(td3sim("run --resume " + (dir / "r").string() + " --steps 400", 10),
                  "not a regular file");
+  ASSERT_EQ(td3sim(tiny_run(dir / "m", " --model functional")).code, 0);
+  fs::remove(dir / "m" / "metrics.csv");
+  ASSERT_EQ(mkfifo((dir / "m" / "metrics.csv").c_str(), 0644), 0);
+  expect_refused(td3sim("run --resume " + (dir / "m").string() + " --steps 400", 10),
+                 "metrics.csv is missing, empty or not a regular file");
 
   const fs::path s = sweep_file(dir);
   fs::create_directories(dir / "runs" / "logs");
@@ -336,9 +341,7 @@ TEST(HostileInput, LesserFindings) {
   // A child's message without its own "td3sim: error: " inside the parent's.
   write(dir / "e.yaml", "name: e\nenv: hopper\niterations: 1\nout: " + (dir / "dse").string() +
                             "\ngrid:\n  env.name: [ant]\n");
-  const Result nested = td3sim("dse " + (dir / "e.yaml").string(), 60);
-  EXPECT_EQ(nested.code, 2);
-  EXPECT_EQ(nested.err.find("td3sim: error: "), nested.err.rfind("td3sim: error: ")) << nested.err;
+  expect_refused(td3sim("dse " + (dir / "e.yaml").string(), 60), "point env.name=ant: model");
   // A device without FFs cannot hold a design.
   expect_refused(td3sim("config --set hw.device.capacity.ff=0"), "hw.device.capacity.ff");
   // --resume continues where the run is.
@@ -346,6 +349,11 @@ TEST(HostileInput, LesserFindings) {
   expect_refused(
       td3sim("run --resume " + (dir / "r").string() + " --out " + (dir / "elsewhere").string()),
       "no --out with --resume");
+  // In the overlapped flow a checkpoint step is a fence: its period is the run's.
+  ASSERT_EQ(td3sim(tiny_run(dir / "o")).code, 0);
+  expect_refused(td3sim("run --resume " + (dir / "o").string() +
+                        " --steps 400 --set run.checkpoint_every=100"),
+                 "run.checkpoint_every 100 (the run has");
   // Past a file-size limit a run fails naming the file (exit 1), rather than dying of SIGXFSZ.
   const Result big = td3sim(tiny_run(dir / "big", " --model functional"), 30, "ulimit -f 40;");
   EXPECT_EQ(big.code, 1) << big.err;

@@ -195,7 +195,7 @@ TEST(Reliability, ALostOrCutMetricsFileIsRefusedNotRecreated) {
   const fs::path dir = stopped_run("metrics");
   const std::string metrics = read(dir / "metrics.csv");
   fs::remove(dir / "metrics.csv");
-  expect_refused(td3sim(resume(dir, 300)), "metrics.csv is missing or empty");
+  expect_refused(td3sim(resume(dir, 300)), "metrics.csv is missing, empty or not a regular file");
   EXPECT_FALSE(fs::exists(dir / "metrics.csv"));
   std::ofstream(dir / "metrics.csv") << metrics.substr(0, metrics.find('\n') + 1);
   expect_refused(td3sim(resume(dir, 300)), "metrics.csv holds 0 rows, the checkpoint counts");

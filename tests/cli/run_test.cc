@@ -130,8 +130,18 @@ TEST_P(Resume, AfterSigintAndSigtermIsBitExact) {
                     tiny(stopped, steps) + flow.options + " 2>/dev/null"),
               130);
     const auto summary = nlohmann::json::parse(read(stopped / "summary.json"));
-    ASSERT_LT(summary["steps"].get<int>(), steps) << "the run was not interrupted";
-    ASSERT_GT(summary["steps"].get<int>(), 0);
+    const int stop = summary["steps"].get<int>();
+    ASSERT_LT(stop, steps) << "the run was not interrupted";
+    ASSERT_GT(stop, 0);
+    const int checkpoint =
+        nlohmann::json::parse(read(stopped / "checkpoint" / "manifest.json"))["state"]["step"]
+            .get<int>();
+    if (std::string(flow.name) == "overlapped" && stop % 150 != 0) {
+      EXPECT_LT(checkpoint, stop) << "checkpointed at the last fence, an evaluation";
+      EXPECT_EQ(checkpoint % 150, 0);
+    } else {
+      EXPECT_EQ(checkpoint, stop);
+    }
     ASSERT_EQ(run("run --resume " + stopped.string()), 0);
     expect_same_results(straight, stopped, std::string(flow.name) != "functional");
   }
