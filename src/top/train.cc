@@ -76,6 +76,13 @@ bool Trainer::run(const TrainOptions& options) {
                    misfit);
     }
   }
+  // The checkpoint is read and checked before the kernel starts: one that does not fit fails
+  // here, outside SystemC's threads.
+  if (options.resume) {
+    load_checkpoint();
+    spdlog::info("run: resumed at step {} of {} (episode {}, {} training iterations done)", step_,
+                 config_.run.steps, episode_, agent_.iterations());
+  }
   bool finished = false;
   if (top_) {
     top_->run([&] { finished = loop(options); });
@@ -86,11 +93,7 @@ bool Trainer::run(const TrainOptions& options) {
 }
 
 bool Trainer::loop(const TrainOptions& options) {
-  if (options.resume) {
-    load_checkpoint();
-    spdlog::info("run: resumed at step {} of {} (episode {}, {} training iterations done)", step_,
-                 config_.run.steps, episode_, agent_.iterations());
-  } else {
+  if (!options.resume) {
     write_file_atomic((dir_ / "metrics.csv").string(), kMetricsHeader);
     write_file_atomic((dir_ / "eval.csv").string(), kEvalHeader);
     if (top_) write_file_atomic((dir_ / "cycles.csv").string(), cycles_header());
