@@ -7,7 +7,10 @@
 // CPU computes, per CPU second), and for BM_CoreFmaPeak the peak in GFLOP/s.
 #include <benchmark/benchmark.h>
 
+#include <variant>
+
 #include "td3/agent.h"
+#include "td3/program.h"
 
 namespace {
 
@@ -30,16 +33,6 @@ Td3Config variant(int v, int threads) {
   return c;
 }
 
-// Sums the multiply-accumulates of the GEMMs the agent hands it.
-class MacCounter : public td3sim::td3::Executor {
- public:
-  void gemm(const td3sim::td3::GemmOp& op, td3sim::td3::Compute compute) override {
-    macs += static_cast<double>(op.m) * static_cast<double>(op.k) * static_cast<double>(op.n);
-    compute();
-  }
-  double macs = 0;
-};
-
 void fill_replay(Agent& agent, int obs, int act) {
   td3sim::numerics::Rng rng(2);
   std::vector<float> s(obs), a(act), s2(obs);
@@ -58,12 +51,16 @@ void fill_replay(Agent& agent, int obs, int act) {
 double macs_per_iteration(int v, int obs, int act) {
   Td3Config c = variant(v, 1);
   if (c.critic.topology == td3sim::td3::Topology::ts) c.critic.topology = td3sim::td3::Topology::hs;
-  Agent agent(c, obs, act, 1.0f, 1);
-  fill_replay(agent, obs, act);
-  MacCounter counter;
-  agent.set_executor(&counter);
-  for (int i = 0; i < c.policy_delay; ++i) agent.train();
-  return counter.macs / c.policy_delay;
+  double macs = 0;  // over one policy-delay cycle, from the program (td3/program.h)
+  for (int i = 1; i <= c.policy_delay; ++i) {
+    for (const td3sim::td3::Op& op :
+         td3sim::td3::training_program(c, obs, act, i == c.policy_delay)) {
+      if (const auto* g = std::get_if<td3sim::td3::GemmOp>(&op)) {
+        macs += static_cast<double>(g->m) * static_cast<double>(g->k) * static_cast<double>(g->n);
+      }
+    }
+  }
+  return macs / c.policy_delay;
 }
 
 void BM_TrainIteration(benchmark::State& state) {

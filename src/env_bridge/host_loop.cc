@@ -13,12 +13,18 @@ std::vector<double> to_double(const std::vector<float>& v) {
 
 Iteration full_iteration(Environment& env, AgentPort& port, const std::vector<float>& obs,
                          int64_t step, int64_t start_steps) {
+  return full_iteration([&env](const std::vector<double>& a) { return env.step(a); }, port, obs,
+                        step, start_steps);
+}
+
+Iteration full_iteration(const HostStep& host, AgentPort& port, const std::vector<float>& obs,
+                         int64_t step, int64_t start_steps) {
   const bool random = step < start_steps;
   Iteration it;
   port.begin_iteration(step);
   const std::vector<float> a = port.decide(obs, random);
   const auto t0 = std::chrono::steady_clock::now();
-  it.result = env.step(to_double(a));
+  it.result = host(to_double(a));
   port.host_step(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   it.next_obs = to_float(it.result.obs);
   port.store(obs, a, static_cast<float>(it.result.reward), it.next_obs, it.result.terminated);

@@ -7,6 +7,7 @@
 // Both compute the same numbers; the SystemC one also tells the time.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "env_bridge/environment.h"
@@ -54,8 +55,13 @@ struct Iteration {
   bool trained = false;
 };
 
+// What the host steps: MuJoCo (an Environment), or, in the timing-only mode, nothing.
+using HostStep = std::function<StepResult(const std::vector<double>& action)>;
+
 // One full iteration at environment step `step` (0-based) from observation `obs`; the first
 // `start_steps` steps act at random and do not train.
+Iteration full_iteration(const HostStep& host, AgentPort& port, const std::vector<float>& obs,
+                         int64_t step, int64_t start_steps);
 Iteration full_iteration(Environment& env, AgentPort& port, const std::vector<float>& obs,
                          int64_t step, int64_t start_steps);
 

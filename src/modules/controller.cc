@@ -62,17 +62,18 @@ OccupancyExtension draining() {
 
 }  // namespace
 
-Controller::Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
-                       Tracer* tracer, bool parallel_heads, Flow flow, WeightUpdate weight_update)
+Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
+                       const ClockDomain& clock, Tracer* tracer, bool parallel_heads, Flow flow,
+                       WeightUpdate weight_update)
     : sc_module(name),
-      agent_(agent),
+      datapath_(datapath),
       clock_(clock),
       tracer_(tracer),
       parallel_heads_(parallel_heads),
       flow_(flow),
       weight_update_(weight_update) {
   host.register_b_transport(this, &Controller::b_transport);
-  state_.resize(agent.replay().obs_dim());
+  state_.resize(static_cast<size_t>(datapath.obs_dim()));
   SC_HAS_PROCESS(Controller);
   SC_THREAD(serve);
 }
@@ -183,7 +184,20 @@ void Controller::begin_stage(Stage s) {
   }
 }
 
-void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
+void Controller::run(const td3::Program& program) {
+  struct Issue {
+    Controller& c;
+    void operator()(Stage s) const { c.stage(s); }
+    void operator()(const td3::GemmOp& g) const { c.gemm(g); }
+    void operator()(const td3::LossOp& l) const { c.loss(l.fp); }
+    void operator()(const td3::UpdateOp& u) const { c.update(u.fp); }
+    void operator()(const td3::NoiseOp& n) const { c.noise(n); }
+    void operator()(const td3::SampleOp& s) const { c.sample(s); }
+  };
+  for (const td3::Op& op : program) std::visit(Issue{*this}, op);
+}
+
+void Controller::gemm(const td3::GemmOp& g) {
   const bool beside = parallel_heads_ && g.head >= 0;  // runs beside the other head
   const int stream = beside ? g.head + 1 : 0;
   // The delta below the stream's open layer reads that layer's weights: the WUU waits for it.
@@ -202,16 +216,14 @@ void Controller::gemm(const td3::GemmOp& g, td3::Compute compute) {
   }
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::convert;
-  const bool bfp_a = g.format && is_bfp(g.format->left);
-  const bool bfp_b = g.format && is_bfp(g.format->right);
+  const bool bfp_a = is_bfp(g.format.left);
+  const bool bfp_b = is_bfp(g.format.right);
   op.elements = (bfp_a ? g.m * g.k : 0) + (bfp_b ? g.k * g.n : 0);
   const uint64_t convert = op.elements > 0 ? send(Unit::fp_bfp_converter, at) : 0;
 
   op.kind = OpExtension::Kind::gemm;
   op.gemm = g;
-  op.compute = &compute;
   const uint64_t compute_cycles = send(Unit::systolic_array, at);
-  op.compute = nullptr;
 
   // Operands: A streams from the intermediate buffer, once per weight tile (the array's
   // traffic); B is the stationary weight matrix (FW, BP) or, for a weight gradient, the deltas,
@@ -265,8 +277,7 @@ void Controller::issue_update(int stream) {
   const uint64_t offset = start - cycle_;
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
-  op.fp = td3::optimizer_op(agent_.config().optimizer, u.net, params);
-  op.compute = nullptr;  // the agent's update op computes them all at the WU stage
+  op.fp = td3::optimizer_op(datapath_.config().optimizer, u.net, params);
   const uint64_t unit = send(Unit::wuu, offset);
   wuu_free_ = start + std::max(unit, update_traffic(op.fp, offset));
   issued_[static_cast<int>(u.net)] += params;
@@ -286,15 +297,13 @@ uint64_t Controller::update_traffic(const td3::FpOp& f, uint64_t offset) {
   return std::max(grads, weights);
 }
 
-void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
+void Controller::loss(const td3::FpOp& f) {
   flush_updates();
   if (tracer_) tracer_->value(kTraceOp, now(), kLoss);
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
   op.fp = f;
-  op.compute = &compute;
   const uint64_t unit = send(Unit::loss_unit);
-  op.compute = nullptr;
   const uint64_t read =
       memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, f.elements * f.words_read * kWord);
   const uint64_t mem = read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
@@ -302,7 +311,7 @@ void Controller::loss(const td3::FpOp& f, td3::Compute compute) {
   advance(std::max(unit, mem));
 }
 
-void Controller::update(const td3::FpOp& f, td3::Compute compute) {
+void Controller::update(const td3::FpOp& f) {
   flush_updates();  // the last open layer goes to the WUU
   if (tracer_) tracer_->value(kTraceOp, now(), kUpdate);
   const bool optimizer = f.gradient_words > 0;
@@ -314,7 +323,6 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
                              std::to_string(f.elements));
     }
     issued = 0;
-    compute();
     occupy(Unit::gradient_buffer, draining());
     advance(wuu_free_ > cycle_ ? wuu_free_ - cycle_ : 0);  // what is left of the WUU's work
     return;
@@ -322,9 +330,7 @@ void Controller::update(const td3::FpOp& f, td3::Compute compute) {
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::fp;
   op.fp = f;
-  op.compute = &compute;
   const uint64_t unit = send(Unit::wuu);
-  op.compute = nullptr;
   const uint64_t traffic = update_traffic(f, 0);
   if (optimizer) occupy(Unit::gradient_buffer, draining());
   advance(std::max(unit, traffic));
@@ -366,9 +372,9 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
   unsigned char* data = trans.get_data_ptr();
   const size_t length = trans.get_data_length();
   const size_t obs_bytes = state_.size() * sizeof(float);
-  const size_t act_bytes = static_cast<size_t>(agent_.replay().act_dim()) * sizeof(float);
-  const size_t transition_bytes = static_cast<size_t>(
-      kWord * td3::transition_words(agent_.replay().obs_dim(), agent_.replay().act_dim()));
+  const size_t act_bytes = static_cast<size_t>(datapath_.act_dim()) * sizeof(float);
+  const size_t transition_bytes =
+      static_cast<size_t>(kWord * td3::transition_words(datapath_.obs_dim(), datapath_.act_dim()));
   const bool posted = flow_ == Flow::overlapped;
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 
@@ -462,13 +468,11 @@ void Controller::decide(Command& c, bool within_training) {
       memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, static_cast<int64_t>(obs_bytes)));
   close_stage();
   serving_decision_ = true;
-  agent_.set_executor(this);
-  const std::vector<float> a =
-      c.kind == Command::Kind::decide ? agent_.explore(c.data) : agent_.random_action();
+  std::vector<float> a;
+  run(datapath_.decide(c.data, c.kind == Command::Kind::random, a));
   close_stage();
   serving_decision_ = false;
   if (!within_training) {
-    agent_.set_executor(nullptr);
     occupy(Unit::intermediate_buffer, draining());
     dying_ = {};
   }
@@ -496,10 +500,8 @@ void Controller::store(const Command& c) {
 
 void Controller::train() {
   training_ = true;
-  updates_actor_ = agent_.next_train_updates_actor();
-  agent_.set_executor(this);
-  agent_.train();
-  agent_.set_executor(nullptr);
+  updates_actor_ = datapath_.next_train_updates_actor();
+  run(datapath_.train());
   close_stage();
   training_ = false;
   occupy(Unit::intermediate_buffer, draining());

@@ -1,12 +1,12 @@
 #pragma once
 // controller: the accelerator's sequencer (paper Fig. 3), an SC_THREAD fed by a queue of host
-// commands (decide, store, train, fence) that arrive through its PCIe-facing target socket. To
-// train, it runs the agent's code with itself as the agent's Executor (td3/schedule.h): each
-// stage and op of the iteration comes to it, and it sends each op to the unit that owns it, over
-// one initiator socket per unit (`units`, bound in a loop by the top): a GEMM to the systolic
-// array with its operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit,
-// optimizer steps and the target update to the WUU, random numbers to the LFSR unit, the batch
-// from HBM.
+// commands (decide, store, train, fence) that arrive through its PCIe-facing target socket. For a
+// decision or a training iteration it asks its Datapath (td3/program.h) for the command's program
+// (the golden agent computes it and records its ops, or, timing only, the config gives them) and
+// times that program: it sends each op's descriptor to the unit that owns it, over one initiator
+// socket per unit (`units`, bound in a loop by the top): a GEMM to the systolic array with its
+// operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit, optimizer steps
+// and the target update to the WUU, random numbers to the LFSR unit, the batch from HBM.
 //
 // Timing: an op streams through its units, so it takes as long as the slowest of them (array,
 // converter, each buffer's ports); ops and stages follow one another. The thread keeps a local
@@ -21,8 +21,9 @@
 //    where td3::policy_settled says the actor has its final weights for the iteration. So the
 //    host's MuJoCo step and the PCIe transfers of step t+1 run beside the training of step t
 //    whenever that iteration leaves the actor alone (policy_delay − 1 of every policy_delay
-//    iterations), and beside its target update otherwise. The agent computes the same numbers in
-//    both flows (stochastic rounding aside: its one stream then interleaves differently).
+//    iterations), and beside its target update otherwise. The agent computes a command whole
+//    when the controller takes it, so it computes the same numbers, in the same order, in both
+//    flows: the decision sees the actor it would see after the iteration.
 //
 // Weight update (hw.weight_update):
 //  - after_backprop (the paper's Fig. 3): the WUU steps a network's parameters in its own stage,
@@ -30,8 +31,8 @@
 //  - layerwise: BP makes a layer's weight gradient, then the delta below it, which reads that
 //    layer's old weights for the last time; from then on the WUU may step that
 //    layer, so it does, beside the rest of BP on the array, one layer after another in the order
-//    BP frees them. The WU stage then waits only for what is left. The agent's update op still
-//    computes every parameter at that stage (the same numbers in both modes). Not modelled: the
+//    BP frees them. The WU stage then waits only for what is left (the agent computes the same
+//    numbers in both modes). Not modelled: the
 //    WUU's weight-buffer traffic and the array's weight reads sharing the buffer's ports.
 //
 // Host-visible registers (the PCIe bridge's address map):
@@ -59,7 +60,7 @@
 #include "modules/tracer.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
-#include "td3/agent.h"
+#include "td3/program.h"
 
 namespace td3sim::modules {
 
@@ -95,7 +96,7 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
-class Controller : public sc_core::sc_module, public td3::Executor {
+class Controller : public sc_core::sc_module {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
                             kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
@@ -108,7 +109,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // `parallel_heads`: the array is split by critic heads (Split::heads), so the two heads' GEMMs
   // run side by side: each head's ops follow one another from the point where the heads fork,
   // and the next other op starts when the slower head is done.
-  Controller(sc_core::sc_module_name name, td3::Agent& agent, const ClockDomain& clock,
+  Controller(sc_core::sc_module_name name, td3::Datapath& datapath, const ClockDomain& clock,
              Tracer* tracer, bool parallel_heads = false, Flow flow = Flow::sequential,
              WeightUpdate weight_update = WeightUpdate::after_backprop);
 
@@ -122,14 +123,6 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   Resources resources(const Costing& k) const {
     return {k.resources.controller_ff, k.resources.controller_lut, 0, 0};
   }
-
-  // td3::Executor
-  void stage(td3::Stage s) override;
-  void gemm(const td3::GemmOp& op, td3::Compute compute) override;
-  void loss(const td3::FpOp& op, td3::Compute compute) override;
-  void update(const td3::FpOp& op, td3::Compute compute) override;
-  void noise(const td3::NoiseOp& op) override;
-  void sample(const td3::SampleOp& op) override;
 
  private:
   struct Command {
@@ -159,6 +152,15 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   // request is queued before it and the actor is settled for stage `next`.
   void serve_decision_before(td3::Stage next);
 
+  // A command's program, op by op, each to its unit.
+  void run(const td3::Program& program);
+  void stage(td3::Stage s);
+  void gemm(const td3::GemmOp& op);
+  void loss(const td3::FpOp& op);
+  void update(const td3::FpOp& op);
+  void noise(const td3::NoiseOp& op);
+  void sample(const td3::SampleOp& op);
+
   // One transaction to a unit, starting `offset` cycles into the current op; returns its cycles
   // (and traces the unit busy for them). send: the op payload, which the unit must accept.
   uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
@@ -180,7 +182,7 @@ class Controller : public sc_core::sc_module, public td3::Executor {
   uint64_t update_traffic(const td3::FpOp& f, uint64_t offset);
   sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
-  td3::Agent& agent_;
+  td3::Datapath& datapath_;
   ClockDomain clock_;
   Tracer* tracer_;
   bool parallel_heads_;

@@ -29,7 +29,6 @@ uint64_t FpUnit::cycles(const td3::FpOp& op) const {
 void FpUnit::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = op_of(trans);
   if (!op) return;
-  if (op->compute) (*op->compute)();
   const td3::FpOp& f = op->fp;
   op->cycles = cycles(f);
   stats_.busy(op->cycles);

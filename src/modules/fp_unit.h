@@ -6,8 +6,8 @@
 // of the unit working on different elements, it takes
 //   latency + ceil(elements / lanes) · max(ceil(mul / multipliers), ceil(add / adders),
 //                                          ceil(special / special_units))
-// cycles (one element per lane per that many cycles, the pipeline filled once). The unit runs
-// the op's code (the loss or the optimizer of td3/), so its results are the golden agent's.
+// cycles (one element per lane per that many cycles, the pipeline filled once). The op is a
+// descriptor: the loss or the optimizer step was computed by the golden agent.
 
 #include <tlm_utils/simple_target_socket.h>
 #include <systemc>

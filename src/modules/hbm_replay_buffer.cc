@@ -1,5 +1,6 @@
 #include "modules/hbm_replay_buffer.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -9,14 +10,21 @@
 namespace td3sim::modules {
 
 HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config,
-                                 const ClockDomain& clock, td3::ReplayBuffer& replay)
-    : sc_module(name), config_(config), clock_(clock), replay_(replay) {
+                                 const ClockDomain& clock, int64_t capacity, int obs_dim,
+                                 int act_dim, td3::ReplayBuffer* storage)
+    : sc_module(name),
+      config_(config),
+      clock_(clock),
+      capacity_(capacity),
+      obs_dim_(obs_dim),
+      act_dim_(act_dim),
+      storage_(storage) {
   if (config.channels < 1 || config.bytes_per_cycle < 1 || config.latency < 0) {
     throw std::invalid_argument("hbm: channels and bytes_per_cycle >= 1, latency >= 0");
   }
-  const double capacity = config.capacity_gib * 1024.0 * 1024.0 * 1024.0;
-  if (static_cast<double>(storage_bytes()) > capacity) {
-    throw std::invalid_argument("hbm: a replay buffer of " + std::to_string(replay.capacity()) +
+  const double gib = config.capacity_gib * 1024.0 * 1024.0 * 1024.0;
+  if (static_cast<double>(storage_bytes()) > gib) {
+    throw std::invalid_argument("hbm: a replay buffer of " + std::to_string(capacity) +
                                 " transitions (" + std::to_string(storage_bytes()) +
                                 " bytes) does not fit in capacity_gib");
   }
@@ -25,12 +33,16 @@ HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& 
 }
 
 int64_t HbmReplayBuffer::transition_bytes() const {
-  return static_cast<int64_t>(sizeof(float)) *
-         td3::transition_words(replay_.obs_dim(), replay_.act_dim());
+  return static_cast<int64_t>(sizeof(float)) * td3::transition_words(obs_dim_, act_dim_);
 }
 
 int64_t HbmReplayBuffer::storage_bytes() const {
-  return int64_t{replay_.capacity()} * transition_bytes();
+  return capacity_ * transition_bytes();
+}
+
+int64_t HbmReplayBuffer::occupancy_bytes() const {
+  const int64_t held = storage_ ? int64_t{storage_->size()} : std::min(stored_, capacity_);
+  return held * transition_bytes();
 }
 
 uint64_t HbmReplayBuffer::write_cycles(int64_t bytes) const {
@@ -55,10 +67,13 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
     op->cycles = cycles;
   } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
              trans.get_data_length() == transition_bytes()) {
-    std::vector<float>& t = transition_;  // the payload's bytes need not be aligned for floats
-    t.resize(static_cast<size_t>(transition_bytes() / 4));
-    std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
-    replay_.add_packed(t.data());
+    if (storage_) {
+      std::vector<float>& t = transition_;  // the payload's bytes need not be aligned for floats
+      t.resize(static_cast<size_t>(transition_bytes() / 4));
+      std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
+      storage_->add_packed(t.data());
+    }
+    ++stored_;
     cycles = write_cycles(trans.get_data_length());
     stats_.count(Counter::bytes_written, trans.get_data_length());
   } else {
@@ -71,8 +86,13 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
 }
 
 unsigned int HbmReplayBuffer::transport_dbg(tlm::tlm_generic_payload& trans) {
-  std::vector<float>* regions[] = {&replay_.s(), &replay_.a(), &replay_.r(), &replay_.s2(),
-                                   &replay_.terminated()};
+  if (!storage_) {
+    trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
+    return 0;
+  }
+  td3::ReplayBuffer& replay = *storage_;
+  std::vector<float>* regions[] = {&replay.s(), &replay.a(), &replay.r(), &replay.s2(),
+                                   &replay.terminated()};
   uint64_t address = trans.get_address();
   unsigned char* data = trans.get_data_ptr();
   unsigned int left = trans.get_data_length(), done = 0;

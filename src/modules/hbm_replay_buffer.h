@@ -1,7 +1,8 @@
 #pragma once
 // hbm_replay_buffer: the replay buffer in the U50's HBM. The transitions live here: the storage
 // is the agent's ReplayBuffer (td3/replay_buffer.h), so the golden agent and this module see one
-// copy. Contract:
+// copy; in the timing-only mode there is none, and a stored transition is timed and counted
+// only. Contract:
 //  - write at kTransitionAddress: one packed transition (s, a, r, s', terminated as fp32) is
 //    appended; latency + ceil(bytes / bytes_per_cycle) cycles on one channel;
 //  - an OpExtension of kind sample: B random transitions read, spread over the channels:
@@ -30,15 +31,16 @@ class HbmReplayBuffer : public sc_core::sc_module, public Accounted {
 
   UnitTargetSocket<HbmReplayBuffer> socket{"socket"};
 
-  // Throws std::invalid_argument when the replay buffer does not fit in capacity_gib.
+  // A ring of `capacity` transitions of these dimensions; `storage` holds them (null: none).
+  // Throws std::invalid_argument when the ring does not fit in capacity_gib.
   HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config, const ClockDomain& clock,
-                  td3::ReplayBuffer& replay);
+                  int64_t capacity, int obs_dim, int act_dim, td3::ReplayBuffer* storage);
 
   uint64_t write_cycles(int64_t bytes) const;
   uint64_t sample_cycles(int64_t transitions, int64_t bytes_per_transition) const;
   int64_t transition_bytes() const;
   int64_t storage_bytes() const;  // the whole ring
-  int64_t occupancy_bytes() const { return replay_.size() * transition_bytes(); }
+  int64_t occupancy_bytes() const;
   Resources resources(const Costing&) const override { return {}; }  // in the shell
   double energy_pj(const Counts& n, const Costing& k) const override {
     return (of(n, Counter::bytes_read) + of(n, Counter::bytes_written)) * k.energy.hbm_pj_per_byte;
@@ -52,7 +54,10 @@ class HbmReplayBuffer : public sc_core::sc_module, public Accounted {
 
   HbmConfig config_;
   ClockDomain clock_;
-  td3::ReplayBuffer& replay_;
+  int64_t capacity_;
+  int obs_dim_, act_dim_;
+  td3::ReplayBuffer* storage_;
+  int64_t stored_ = 0;  // transitions written since the start (timing only: no storage)
   UnitStats stats_;
   std::vector<float> transition_;  // the packed transition being stored
 };

@@ -105,14 +105,10 @@ void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& de
   max_m_ = std::max(max_m_, g.m);
   max_k_ = std::max(max_k_, g.k);
   op->traffic = gemm_traffic(config_, g.m, g.k, g.n);
-  uint64_t cycles = 0;
-  if (op->compute) {
-    (*op->compute)();
-    cycles = gemm_cycles(config_, g.m, g.k, g.n, g.head);
-  } else {
-    cycles = run_explicit(*op);
-  }
-  const bool fp32 = !g.format || g.format->left.kind == numerics::Kind::fp32;
+  const bool explicit_operands = op->a || op->b || op->out;
+  const uint64_t cycles =
+      explicit_operands ? run_explicit(*op) : gemm_cycles(config_, g.m, g.k, g.n, g.head);
+  const bool fp32 = g.format.left.kind == numerics::Kind::fp32;
   stats_.busy(cycles);
   stats_.count(fp32 ? Counter::macs_fp32 : Counter::macs_bfp,
                static_cast<uint64_t>(g.m * g.k * g.n));
@@ -124,11 +120,10 @@ void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& de
 
 uint64_t SystolicArray::run_explicit(const OpExtension& op) {
   if (!op.a || !op.b || !op.out) {
-    throw std::invalid_argument("systolic_array: a GEMM needs its code or its two operands");
+    throw std::invalid_argument("systolic_array: a GEMM with explicit operands needs a, b and out");
   }
   if (!config_.pe_level) {
-    numerics::bfp_gemm(*op.a, *op.b, op.gemm.format ? op.gemm.format->accumulator_bits : 0,
-                       *op.out);
+    numerics::bfp_gemm(*op.a, *op.b, op.gemm.format.accumulator_bits, *op.out);
     return gemm_cycles(config_, op.gemm.m, op.gemm.k, op.gemm.n);
   }
   const bool whole = op.a->exponents.size() == 1 && op.b->exponents.size() == 1;

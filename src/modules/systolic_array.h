@@ -2,11 +2,12 @@
 // systolic_array: P weight-stationary arrays of R×C PEs (configured by ArrayConfig). Contract: one
 // GEMM per transaction (OpExtension kind gemm), all arrays on it at once. Timing is the closed form
 // of systolic_array_core.h for the configured shape, double buffering, pipelined folds and split,
-// added to the transaction's delay; the target never waits. Function: the op's own code (the
-// numerics kernel on the operands the controller placed), or, for explicit BFP operands, the exact
-// BFP GEMM or, in pe_level mode, the clocked PE model (whole-matrix blocks only), whose own cycle
-// count is then annotated. Not modelled: stalls (the controller overlaps memory traffic with the
-// array and takes the slower), activation functions (in the output path).
+// added to the transaction's delay; the target never waits. A training GEMM is a descriptor: the
+// array times and counts it (the agent computed it). For explicit BFP operands (testbenches,
+// `td3sim gemm`) it computes them too, with the exact BFP GEMM or, in pe_level mode, the clocked
+// PE model (whole-matrix blocks only), whose own cycle count is then annotated. Not modelled:
+// stalls (the controller overlaps memory traffic with the array and takes the slower), activation
+// functions (in the output path).
 
 #include <tlm_utils/simple_target_socket.h>
 #include <systemc>

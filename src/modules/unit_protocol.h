@@ -5,8 +5,9 @@
 // payload, with these rules:
 //  - An op (a GEMM, fp32 work, random numbers, a replay sample, a format conversion) has command
 //    TLM_IGNORE_COMMAND and no data, and carries an OpExtension, which is mandatory (a unit answers
-//    TLM_COMMAND_ERROR_RESPONSE without one). The unit runs the op's code (td3::Compute: the
-//    agent's own math, so it exists once) and adds the op's cycles to the delay.
+//    TLM_COMMAND_ERROR_RESPONSE without one): the op's descriptor (td3/schedule.h), never code.
+//    The unit times and counts it and adds its cycles to the delay; the math is the golden
+//    agent's, done before the op is sent (td3/program.h).
 //  - Memory traffic to a BRAM buffer is a read or write of data_length bytes with a null data
 //    pointer: the data stay in the agent's matrices, so the transaction carries timing and
 //    occupancy, not bytes. An OccupancyExtension, optional, says what the access does to the
@@ -56,9 +57,9 @@ struct OpExtension : tlm::tlm_extension<OpExtension> {
   td3::FpOp fp;
   td3::NoiseOp noise;
   td3::SampleOp sample;
-  int64_t elements = 0;                   // convert: values to take from fp32 to BFP
-  const td3::Compute* compute = nullptr;  // the op's code; the unit runs it
-  // Explicit BFP operands and result (testbenches, `td3sim gemm`), instead of `compute`.
+  int64_t elements = 0;  // convert: values to take from fp32 to BFP
+  // A GEMM's explicit BFP operands and result (testbenches, `td3sim gemm`): data, which the
+  // array computes with its own exact or PE-level model to validate it; null in a training op.
   const numerics::BfpMatrix* a = nullptr;
   const numerics::BfpMatrix* b = nullptr;
   numerics::Matrix* out = nullptr;

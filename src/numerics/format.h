@@ -48,6 +48,11 @@ struct NumberFormat {
   Rounding rounding = Rounding::nearest_even;  // how mantissas are aligned to the shared exponent
   BlockShape block = BlockShape::whole;        // which values share an exponent
   int tile = 16;                               // block length for BlockShape::tile, >= 1
+  bool operator==(const NumberFormat& o) const {
+    return kind == o.kind && mantissa_bits == o.mantissa_bits && exponent_bits == o.exponent_bits &&
+           rounding == o.rounding && block == o.block && tile == o.tile;
+  }
+  bool operator!=(const NumberFormat& o) const { return !(*this == o); }
 };
 
 // The width of one value as a multiplier takes it: 32 for fp32, sign and magnitude (m + 1) for
@@ -62,6 +67,9 @@ struct GemmFormat {
   NumberFormat right;  // B, K×N
   int accumulator_bits =
       0;  // 0: exact integer accumulation; w in [2, 64]: saturating, two's complement
+  bool operator==(const GemmFormat& o) const {
+    return left == o.left && right == o.right && accumulator_bits == o.accumulator_bits;
+  }
 };
 
 // The formats of the three GEMMs of MLP training (batch rows). Loss and optimizer stay fp32.

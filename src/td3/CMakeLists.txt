@@ -1,6 +1,7 @@
 add_library(td3sim_td3
   agent.cc
   pair_runner.cc
+  program.cc
   schedule.cc
   random_source.cc
   replay_buffer.cc

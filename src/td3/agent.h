@@ -6,8 +6,8 @@
 //   every policy_delay-th iteration: actor on −mean Q1(s, π(s)) through the just-updated Q1,
 //   optimizer step, then the target update (soft τ, or a hard copy).
 // Every random number comes from the agent's RandomSources, so one seed fixes the run.
-// Each step of the iteration is handed to the agent's Executor (td3/schedule.h) as a stage and
-// its ops; the default executor just runs them.
+// The agent computes every op itself and tells its OpSink (td3/schedule.h), when it has one, each
+// stage and op as it goes: that is the program the SystemC model times (td3/program.h).
 
 #include <cstdint>
 #include <memory>
@@ -68,6 +68,11 @@ struct Td3Config {
   int threads = 1;  // 2: the twin critics' heads at once (golden agent only; same results)
 };
 
+// The sample stage's ops: the LFSR's batch indices, TS node-subset draws and smoothing noise, and
+// the batch from the replay buffer (the agent's and td3/program.h's, so each exists once).
+NoiseOp sampling_noise_op(const Td3Config& config, int act_dim);
+SampleOp sample_op(const Td3Config& config, int obs_dim, int act_dim);
+
 struct TrainInfo {
   float critic_loss = 0;
   float actor_loss = 0;  // valid when actor_updated
@@ -86,16 +91,12 @@ class Agent {
   };
   static Memory memory(const Td3Config& config, int obs_dim, int act_dim);
 
-  // Where the ops run (the SystemC controller, or null for the direct executor); not owned.
-  void set_executor(Executor* executor);
+  // Who is told of the ops (a td3::Recorder, or null: nobody); not owned.
+  void set_sink(OpSink* sink);
 
-  // The deterministic policy π(s) (evaluation: never handed to the executor).
+  // The deterministic policy π(s) (evaluation: the sink is not told).
   std::vector<float> act(const std::vector<float>& obs);
-  // π(s) + N(0, (σ·max)²), clipped to ±max (decision stage). An executor may call it (or
-  // random_action) from its stage() while train() runs, where td3::policy_settled says the main
-  // actor has its final weights for the iteration: it touches only the actor's activations and the
-  // exploration stream, which train() then does not use (stochastic rounding excepted: one stream
-  // serves every GEMM, so the draws interleave differently).
+  // π(s) + N(0, (σ·max)²), clipped to ±max (decision stage).
   std::vector<float> explore(const std::vector<float>& obs);
   // Uniform in ±max (the random start steps).
   std::vector<float> random_action();
@@ -131,7 +132,7 @@ class Agent {
 
  private:
   Mat<float> policy(const Mat<float>& s);  // π(s) for a batch
-  void stage(Stage s, Net net);            // tells the executor; later GEMMs belong to `net`
+  void stage(Stage s, Net net);            // tells the sink; later GEMMs belong to `net`
   int64_t updated_params(const std::vector<Dense<float>*>& layers) const;
   Mat<float> concat(const Mat<float>& s, const Mat<float>& a) const;
 
@@ -145,7 +146,8 @@ class Agent {
   numerics::Rng rounding_rng_;
   Kernels<float> kernels_;
   std::unique_ptr<PairRunner> pair_;  // td3.threads 2, without stochastic rounding
-  Executor* exec_ = &direct_executor();
+  OpSink* sink_ = &nobody_;
+  OpSink nobody_;
   int64_t iterations_ = 0, actor_steps_ = 0, critic_steps_ = 0;
   Batch batch_;
   std::vector<uint32_t> indices_;

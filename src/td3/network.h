@@ -34,7 +34,7 @@ struct Kernels;
 
 // The part of a GEMM the hardware computes when node subsets (TS) leave rows or columns of the
 // result unused: its extent as M, K, N (a negative value: the operand's full size). The math is
-// unchanged (unused results are zeroed by the caller); only the op handed to the executor shrinks.
+// unchanged (unused results are zeroed by the caller); only the op told to the sink shrinks.
 struct Extent {
   int64_t m = -1, k = -1, n = -1;
 };
@@ -58,13 +58,13 @@ struct Kernels<double> {
   }
 };
 
-// Each GEMM goes to `executor` (td3/schedule.h) as an op of network `net`, with the code that
-// computes it; without one the code runs at once.
+// Each GEMM is told to `sink` (td3/schedule.h), when there is one, as an op of network `net`, and
+// computed at once.
 template <>
 struct Kernels<float> {
   numerics::GemmFormats formats;  // fp32 by default
   numerics::Rng* rng = nullptr;   // for stochastic rounding
-  Executor* executor = nullptr;   // where the GEMMs run; null: here, untimed
+  OpSink* sink = nullptr;         // told of every GEMM; null: nobody
   Net net = Net::actor;           // the network whose GEMMs these are (set by the agent)
   int head = -1;                  // twin critics: the head (0: Q1, 1: Q2), else -1
   PairRunner* pair = nullptr;     // twin critics' heads at once on two threads (td3.threads 2)
@@ -106,29 +106,24 @@ struct Kernels<float> {
   template <class A, class B>
   void run(GemmKind kind, const A& a, const B& b, const numerics::GemmFormat& f, Mat<float>& out,
            const Extent& extent = {}) const {
-    auto compute = [&] {
-      if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
-        numerics::fp32_gemm(stored(a), is_transpose<A>, stored(b), is_transpose<B>, out);
-        return;
-      }
-      // A transposed operand is transposed into this thread's scratch (binding the expression
-      // to gemm's Ref would allocate a fresh temporary, and page-fault it, on every call).
-      thread_local Mat<float> a_scratch, b_scratch;
-      const Mat<float>& pa = plain(a, a_scratch);
-      const Mat<float>& pb = plain(b, b_scratch);
-      if (rng) {
-        numerics::gemm(pa, pb, f, *rng, out);
-      } else {
-        numerics::gemm(pa, pb, f, out);
-      }
-    };
-    if (executor) {
+    if (sink) {
       auto pick = [](int64_t active, Eigen::Index all) { return active >= 0 ? active : all; };
-      executor->gemm(GemmOp{kind, net, pick(extent.m, a.rows()), pick(extent.k, a.cols()),
-                            pick(extent.n, b.cols()), &f, head},
-                     compute);
+      sink->gemm(GemmOp{kind, net, pick(extent.m, a.rows()), pick(extent.k, a.cols()),
+                        pick(extent.n, b.cols()), f, head});
+    }
+    if (f.left.kind == numerics::Kind::fp32 && f.right.kind == numerics::Kind::fp32) {
+      numerics::fp32_gemm(stored(a), is_transpose<A>, stored(b), is_transpose<B>, out);
+      return;
+    }
+    // A transposed operand is transposed into this thread's scratch (binding the expression
+    // to gemm's Ref would allocate a fresh temporary, and page-fault it, on every call).
+    thread_local Mat<float> a_scratch, b_scratch;
+    const Mat<float>& pa = plain(a, a_scratch);
+    const Mat<float>& pb = plain(b, b_scratch);
+    if (rng) {
+      numerics::gemm(pa, pb, f, *rng, out);
     } else {
-      compute();
+      numerics::gemm(pa, pb, f, out);
     }
   }
 };
@@ -199,6 +194,21 @@ struct CriticShape {
   int shared_width = 300;  // K (ts, hs)
   int subset = 256;        // k (ts)
 };
+
+// Layer widths {in, h1, ..., out} of a stack.
+inline std::vector<int> stack_sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> sizes = {in};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+// The layer widths of a twin critic on input `in`: its shared trunk's (empty when separate: the
+// first shared_layers hidden layers, K wide) and each head's (the rest, down to one Q value).
+struct CriticSizes {
+  std::vector<int> trunk, head;
+};
+CriticSizes critic_sizes(int in, const std::vector<int>& hidden, const CriticShape& shape);
 
 // Q1 and Q2 on input [s, a]: a shared trunk (empty when separate) and two heads.
 template <class S>

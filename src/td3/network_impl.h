@@ -113,24 +113,30 @@ const Mat<S>& Stack<S>::backward(const Mat<S>& dy, const Kernels<S>& k, const Ba
   return dx_;
 }
 
-template <class S>
-TwinCritic<S>::TwinCritic(int in, const std::vector<int>& hidden, const CriticShape& shape)
-    : shape_(shape) {
-  std::vector<int> head = {in};
+inline CriticSizes critic_sizes(int in, const std::vector<int>& hidden, const CriticShape& shape) {
+  CriticSizes sizes;
+  sizes.head = {in};
   if (shape.topology != Topology::separate) {
     if (shape.shared_layers < 1 || shape.shared_layers > static_cast<int>(hidden.size())) {
       throw std::invalid_argument("critic.shared_layers must be between 1 and the hidden depth");
     }
-    std::vector<int> trunk = {in};
-    for (int l = 0; l < shape.shared_layers; ++l) trunk.push_back(shape.shared_width);
-    trunk_ = Stack<S>(trunk, Activation::relu);
-    head = {shape.shared_width};
+    sizes.trunk = {in};
+    for (int l = 0; l < shape.shared_layers; ++l) sizes.trunk.push_back(shape.shared_width);
+    sizes.head = {shape.shared_width};
   }
   const int first_own = shape.topology == Topology::separate ? 0 : shape.shared_layers;
-  for (size_t l = first_own; l < hidden.size(); ++l) head.push_back(hidden[l]);
-  head.push_back(1);
-  heads_[0] = Stack<S>(head, Activation::linear);
-  heads_[1] = Stack<S>(head, Activation::linear);
+  for (size_t l = first_own; l < hidden.size(); ++l) sizes.head.push_back(hidden[l]);
+  sizes.head.push_back(1);
+  return sizes;
+}
+
+template <class S>
+TwinCritic<S>::TwinCritic(int in, const std::vector<int>& hidden, const CriticShape& shape)
+    : shape_(shape) {
+  const CriticSizes sizes = critic_sizes(in, hidden, shape);
+  if (!sizes.trunk.empty()) trunk_ = Stack<S>(sizes.trunk, Activation::relu);
+  heads_[0] = Stack<S>(sizes.head, Activation::linear);
+  heads_[1] = Stack<S>(sizes.head, Activation::linear);
 }
 
 template <class S>
@@ -140,7 +146,7 @@ void TwinCritic<S>::init(numerics::Rng& rng) {
   heads_[1].init(rng);
 }
 
-// The kernels for head i: its GEMMs are tagged with the head, so that an executor may run the
+// The kernels for head i: its GEMMs are tagged with the head, so that the controller may time the
 // two heads side by side.
 template <class S>
 Kernels<S> head_kernels(const Kernels<S>& k, int i) {

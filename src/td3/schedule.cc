@@ -48,9 +48,4 @@ const char* net_name(Net n) {
   return names[static_cast<int>(n)];
 }
 
-Executor& direct_executor() {
-  static Executor direct;
-  return direct;
-}
-
 }  // namespace td3sim::td3

@@ -1,35 +1,16 @@
 #pragma once
-// The TD3 iteration as a schedule of ops (paper Fig. 3). The golden agent walks it and hands each
-// op, with the code that computes it, to an Executor:
-//  - the default Executor runs the code at once (the functional model);
-//  - the SystemC controller routes each op to the module that owns it (a GEMM to the systolic
-//    array, the loss to the loss unit, an optimizer step to the WUU), which runs the very same
-//    code and annotates its cycles.
-// So the math exists once; the executor adds placement, timing and activity. Op descriptors
-// carry what a timing model needs (shapes, formats, element and operation counts), never data.
+// The TD3 iteration as a schedule of ops (paper Fig. 3). An op descriptor carries what a timing
+// model needs (kind, shapes, formats, element and operation counts, which network), never data
+// and never code. The golden agent computes each op itself and tells an OpSink what it computed,
+// in order; td3/program.h records that as a Program (the ops of one command), or derives the same
+// Program from the config alone, and the SystemC controller times a Program through its units.
 
 #include <cstdint>
 #include <optional>
-#include <type_traits>
-#include <utility>
 
 #include "numerics/format.h"
 
 namespace td3sim::td3 {
-
-// A non-owning reference to a callable (the op's computation), valid for the call it is passed to.
-class Compute {
- public:
-  template <class F, class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, Compute>>>
-  Compute(F&& f)  // NOLINT: implicit, so that a lambda can be passed directly
-      : object_(const_cast<void*>(static_cast<const void*>(&f))),
-        call_([](void* o) { (*static_cast<std::remove_reference_t<F>*>(o))(); }) {}
-  void operator()() const { call_(object_); }
-
- private:
-  void* object_;
-  void (*call_)(void*);
-};
 
 // The steps of one full iteration, in the order the agent takes them.
 enum class Stage {
@@ -99,8 +80,12 @@ struct GemmOp {
   GemmKind kind = GemmKind::forward;
   Net net = Net::actor;
   int64_t m = 0, k = 0, n = 0;
-  const numerics::GemmFormat* format = nullptr;
+  numerics::GemmFormat format;  // the operands' formats (fp32 by default)
   int head = -1;  // a twin critic's own layers: 0 (Q1) or 1 (Q2); -1: shared or another network
+  bool operator==(const GemmOp& o) const {
+    return kind == o.kind && net == o.net && m == o.m && k == o.k && n == o.n &&
+           format == o.format && head == o.head;
+  }
 };
 
 // fp32 work for the loss unit or the WUU: `elements` values, each taking `multiplies` and
@@ -113,6 +98,11 @@ struct FpOp {
   // Of words_read, those that are weight gradients (an optimizer step: one per parameter, and
   // the gradients are dead after it); the rest are weights, optimizer state or targets.
   int64_t gradient_words = 0;
+  bool operator==(const FpOp& o) const {
+    return net == o.net && elements == o.elements && multiplies == o.multiplies && adds == o.adds &&
+           specials == o.specials && words_read == o.words_read &&
+           words_written == o.words_written && gradient_words == o.gradient_words;
+  }
 };
 
 // Random numbers drawn from the LFSR unit.
@@ -120,26 +110,49 @@ struct NoiseOp {
   int64_t uniforms = 0;  // uniform reals (random actions): one 16-bit word each
   int64_t indices = 0;   // uniform integers below n (batch indices, TS subsets): two words each
   int64_t normals = 0;   // Gaussians: the Irwin-Hall sum of 12 words each
+  bool operator==(const NoiseOp& o) const {
+    return uniforms == o.uniforms && indices == o.indices && normals == o.normals;
+  }
 };
 
 // Transitions read from the replay buffer.
 struct SampleOp {
   int64_t transitions = 0;
   int64_t bytes_per_transition = 0;
+  bool operator==(const SampleOp& o) const {
+    return transitions == o.transitions && bytes_per_transition == o.bytes_per_transition;
+  }
 };
 
-class Executor {
+// The ops whose descriptors the agent and td3/program.h both build, so each exists once.
+// The loss unit per sample, critics: 6 multiplies and 6 adds (min, γ·, (1 − term)·, + r; Qi − y;
+// 2/B ·; squares and their sums), reading Q1', Q2', r, 1 − term, Q1, Q2, writing dL/dQ1, dL/dQ2.
+inline FpOp critic_loss_op(int64_t batch) {
+  return FpOp{Net::critic, batch, 6, 6, 0, 6, 2};
+}
+// The actor: −mean Q1 (an add per sample), reading Q1, writing its gradient.
+inline FpOp actor_loss_op(int64_t batch) {
+  return FpOp{Net::actor, batch, 0, 1, 0, 1, 1};
+}
+// The decision's exploration noise, and a random start step's uniform action.
+inline NoiseOp exploration_noise_op(int64_t act_dim) {
+  return NoiseOp{0, 0, act_dim};
+}
+inline NoiseOp random_action_op(int64_t act_dim) {
+  return NoiseOp{act_dim, 0, 0};
+}
+
+// What the agent tells as it computes: each stage as it begins and each op once computed, in
+// order. The default sink ignores them (the golden agent alone).
+class OpSink {
  public:
-  virtual ~Executor() = default;
+  virtual ~OpSink() = default;
   virtual void stage(Stage) {}
-  virtual void gemm(const GemmOp&, Compute compute) { compute(); }
-  virtual void loss(const FpOp&, Compute compute) { compute(); }
-  virtual void update(const FpOp&, Compute compute) { compute(); }  // WUU: optimizer, target sync
+  virtual void gemm(const GemmOp&) {}
+  virtual void loss(const FpOp&) {}
+  virtual void update(const FpOp&) {}  // WUU: optimizer step, target update
   virtual void noise(const NoiseOp&) {}
   virtual void sample(const SampleOp&) {}
 };
-
-// The executor that runs every op at once, with no timing (the golden agent's own).
-Executor& direct_executor();
 
 }  // namespace td3sim::td3

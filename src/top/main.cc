@@ -317,12 +317,15 @@ int run_rollout(const ConfigOptions& options, bool force) {
   return 0;
 }
 
-int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
-                 int64_t cpu_iterations, bool as_json) {
+int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options, bool as_json) {
   const Config config = options.load();
-  env::Environment::make(config.env);  // a bad model fails before anything runs
-  if (fill < 0) fill = config.td3.batch_size;
-  const nlohmann::json r = estimate(config, iterations, fill, cpu_iterations);
+  if (!estimate_options.timing_only) {
+    env::Environment::make(config.env);  // a bad model fails before anything runs
+  }
+  if (estimate_options.fill < 0) estimate_options.fill = config.td3.batch_size;
+  const int64_t iterations = estimate_options.iterations, fill = estimate_options.fill;
+  const int64_t cpu_iterations = estimate_options.cpu_iterations;
+  const nlohmann::json r = estimate(config, estimate_options);
   if (const std::string misfit = design_misfit(r["resources"]); !misfit.empty()) {
     spdlog::warn("estimate: {}", misfit);
   }
@@ -333,9 +336,10 @@ int run_estimate(const ConfigOptions& options, int64_t iterations, int64_t fill,
   const modules::ArrayConfig& a = config.hw.array;
   std::printf(
       "estimate: %s, %d array(s) of %dx%d at %g MHz, %lld iterations after %lld fill "
-      "steps\n",
+      "steps%s\n",
       config.env.name.c_str(), a.count, a.shape.rows, a.shape.cols, config.hw.clock_mhz,
-      static_cast<long long>(iterations), static_cast<long long>(fill));
+      static_cast<long long>(iterations), static_cast<long long>(fill),
+      estimate_options.timing_only ? ", timing only" : "");
   std::printf("FIPS %.1f (%.1f us per full iteration)\n", r["fips"].get<double>(),
               r["seconds_per_iteration"].get<double>() * 1e6);
   const double total = r["cycles_per_iteration"]["total"];
@@ -620,16 +624,23 @@ int run(int argc, char** argv) {
       "FIPS and where every cycle goes, from N full iterations through the SystemC model "
       "after a short replay fill (no run directory)");
   ConfigOptions estimate_options;
-  int64_t iterations = 100, fill = -1;  // fill < 0: the batch size
-  int64_t cpu_iterations = 300;
+  EstimateOptions estimate_run;
+  estimate_run.iterations = 100;
+  estimate_run.fill = -1;  // the batch size
+  estimate_run.cpu_iterations = 300;
   bool as_json = false;
   estimate_options.add_to(*estimate_cmd);
-  add_integer(*estimate_cmd, "-n,--iterations", iterations, int64_t{1}, int64_t{1000000000},
-              "full iterations to time");
-  add_integer(*estimate_cmd, "--fill", fill, int64_t{0}, int64_t{1000000000},
+  add_integer(*estimate_cmd, "-n,--iterations", estimate_run.iterations, int64_t{1},
+              int64_t{1000000000}, "full iterations to time");
+  add_integer(*estimate_cmd, "--fill", estimate_run.fill, int64_t{0}, int64_t{1000000000},
               "random steps before them (default: the batch size)", false);
-  add_integer(*estimate_cmd, "--cpu-iterations", cpu_iterations, int64_t{0}, int64_t{1000000000},
-              "full iterations of the fp32 golden agent to time for this CPU's baseline (0: none)");
+  add_integer(*estimate_cmd, "--cpu-iterations", estimate_run.cpu_iterations, int64_t{0},
+              int64_t{1000000000},
+              "full iterations of the fp32 golden agent to time for this CPU's baseline (0: none; "
+              "default 300, none with --timing-only)");
+  estimate_cmd->add_flag("--timing-only", estimate_run.timing_only,
+                         "time the same schedule with no training math and no MuJoCo (the host "
+                         "step takes env.host_step_us): the same cycles, FIPS, resources, power");
   estimate_options.add_key(*estimate_cmd, "--seed", "seed", "seed of every random stream");
   estimate_cmd->add_flag("--json", as_json, "print the whole report as JSON");
 
@@ -772,8 +783,12 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (run_cmd->parsed()) return run_learning(run_options, resume_dir, run_force);
-  if (estimate_cmd->parsed())
-    return run_estimate(estimate_options, iterations, fill, cpu_iterations, as_json);
+  if (estimate_cmd->parsed()) {
+    if (estimate_run.timing_only && estimate_cmd->get_option("--cpu-iterations")->count() == 0) {
+      estimate_run.cpu_iterations = 0;
+    }
+    return run_estimate(estimate_options, estimate_run, as_json);
+  }
   if (gemm_cmd->parsed()) return run_gemm(gemm);
   if (sweep_cmd->parsed()) {
     for (const CLI::Option* o : slurm_only) {

@@ -54,25 +54,13 @@ std::unique_ptr<modules::Tracer> make_tracer(const Config& c, const std::string&
                                            modules::trace_values());
 }
 
-int64_t params(const std::vector<td3::Dense<float>*>& layers) {
-  int64_t n = 0;
-  for (const td3::Dense<float>* d : layers) n += d->w.size() + d->b.size();
-  return n;
-}
-
-std::vector<td3::Dense<float>*> pointers(td3::Stack<float>& s) {
-  std::vector<td3::Dense<float>*> v;
-  for (td3::Dense<float>& d : s.layers()) v.push_back(&d);
-  return v;
-}
-
 }  // namespace
 
-Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Agent& agent,
+Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Datapath& datapath,
                        const std::string& trace_path)
     : sc_module(name),
       config_(config),
-      agent_(agent),
+      datapath_(datapath),
       clock_(config.hw.clock_mhz),
       tracer_(make_tracer(config, trace_path)),
       array_("systolic_array", config.hw.array, clock_),
@@ -80,14 +68,15 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       loss_unit_("loss_unit", config.hw.loss_unit, clock_),
       wuu_("wuu", config.hw.wuu, clock_),
       noise_("lfsr_noise", config.hw.noise, clock_),
-      hbm_("hbm_replay_buffer", config.hw.hbm, clock_, agent.replay()),
+      hbm_("hbm_replay_buffer", config.hw.hbm, clock_, config.td3.replay_capacity,
+           datapath.obs_dim(), datapath.act_dim(), datapath.replay()),
       weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_, tracer_.get(),
                      modules::kTraceWeightBytes),
       intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_,
                            tracer_.get(), modules::kTraceIntermediateBytes),
       gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_, tracer_.get(),
                        modules::kTraceGradientBytes),
-      controller_("controller", agent, clock_, tracer_.get(),
+      controller_("controller", datapath, clock_, tracer_.get(),
                   config.hw.array.split == modules::Split::heads, config.hw.flow,
                   config.hw.weight_update),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
@@ -118,10 +107,13 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
   // The weight buffer holds every network and the optimizer's state of the trained ones.
   const int states = config.td3.optimizer.kind == td3::OptimizerKind::adam ? 2 : 1;
   const int64_t word = sizeof(float);
-  weight_buffer_.reserve("actor", params(pointers(agent.actor())) * word * (1 + states));
-  weight_buffer_.reserve("actor_target", params(pointers(agent.actor_target())) * word);
-  weight_buffer_.reserve("critic", params(agent.critic().layers()) * word * (1 + states));
-  weight_buffer_.reserve("critic_target", params(agent.critic_target().layers()) * word);
+  const std::array<int64_t, td3::kNetCount> params =
+      td3::network_params(config.td3, datapath.obs_dim(), datapath.act_dim());
+  for (int n = 0; n < td3::kNetCount; ++n) {
+    const td3::Net net = static_cast<td3::Net>(n);
+    const bool trained = net == td3::Net::actor || net == td3::Net::critic;
+    weight_buffer_.reserve(td3::net_name(net), params[n] * word * (trained ? 1 + states : 1));
+  }
 
   tlm_utils::tlm_quantumkeeper::set_global_quantum(clock_.time(config.hw.quantum_cycles));
   qk_.reset();
@@ -169,7 +161,7 @@ void Td3liteTop::begin_iteration(int64_t step) {
 std::vector<float> Td3liteTop::decide(const std::vector<float>& obs, bool random) {
   sc_time local = qk_.get_local_time();
   pcie_.write(modules::Controller::kState, obs.data(), obs.size() * sizeof(float), local);
-  std::vector<float> a(agent_.replay().act_dim());
+  std::vector<float> a(static_cast<size_t>(datapath_.act_dim()));
   pcie_.read(random ? modules::Controller::kRandom : modules::Controller::kAction, a.data(),
              a.size() * sizeof(float), local);
   qk_.set(local);

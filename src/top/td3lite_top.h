@@ -65,8 +65,9 @@ struct IterationTime {
 
 class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
  public:
+  // `datapath`: what the accelerator computes (the golden agent, or nothing: timing only);
   // `trace_path`: where the VCD goes when config.trace.enabled.
-  Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Agent& agent,
+  Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::Datapath& datapath,
              const std::string& trace_path);
 
   // Runs `body` as the host thread and returns when it is done (rethrowing what it threw).
@@ -119,7 +120,7 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   modules::Costing costing() const;
 
   Config config_;
-  td3::Agent& agent_;
+  td3::Datapath& datapath_;
   modules::ClockDomain clock_;
   std::unique_ptr<modules::Tracer> tracer_;
   modules::SystolicArray array_;

@@ -43,9 +43,10 @@ class Trainer {
         eval_env_(env::Environment::make(config.env)),
         agent_(config.td3, env_->spec().obs_dim, env_->spec().act_dim, max_action(*env_),
                config.seed),
-        golden_(agent_) {
+        golden_(agent_),
+        datapath_(agent_) {
     if (config.run.model == "systemc") {
-      top_ = std::make_unique<Td3liteTop>("td3lite", config, agent_,
+      top_ = std::make_unique<Td3liteTop>("td3lite", config, datapath_,
                                           trace_path(config, dir_ / "trace.vcd"));
     }
     port_ = top_ ? static_cast<env::AgentPort*>(top_.get()) : &golden_;
@@ -156,6 +157,7 @@ class Trainer {
   std::unique_ptr<env::Environment> env_, eval_env_;
   td3::Agent agent_;
   env::GoldenPort golden_;
+  td3::AgentDatapath datapath_;      // what the top's accelerator computes: the agent
   std::unique_ptr<Td3liteTop> top_;  // --model systemc
   env::AgentPort* port_;             // the top, or the golden agent
   std::vector<float> obs_;

@@ -86,7 +86,9 @@ inline void expect_same_results(const std::filesystem::path& a, const std::files
     return s;
   };
   EXPECT_EQ(summary(a), summary(b));
-  if (same_model) EXPECT_TRUE(summary(a).contains("accelerator"));
+  if (same_model) {
+    EXPECT_TRUE(summary(a).contains("accelerator"));
+  }
 }
 
 }  // namespace td3sim::testing_support

@@ -22,7 +22,7 @@ using sc_core::sc_time;
 
 const ClockDomain kClock(160.0);
 
-// A unit that runs each op's code, takes `cycles` for it and records when what arrived.
+// A unit that takes `cycles` for each op and records when what arrived.
 struct StubUnit : sc_core::sc_module {
   UnitTargetSocket<StubUnit> socket{"socket"};
   uint64_t cycles;
@@ -39,7 +39,6 @@ struct StubUnit : sc_core::sc_module {
     p.get_extension(op);
     seen.push_back({sc_core::sc_time_stamp() + delay, op ? static_cast<int>(op->kind) : -1});
     if (op) {
-      if (op->compute) (*op->compute)();
       op->cycles = cycles;
       delay += kClock.time(cycles);
     }
@@ -83,6 +82,7 @@ td3::Td3Config tiny_agent() {
 // A controller with stubs for every unit but HBM, and its host.
 struct Bench {
   td3::Agent agent{tiny_agent(), 3, 2, 1.0f, 7};
+  td3::AgentDatapath datapath{agent};
   std::vector<std::unique_ptr<StubUnit>> stubs;
   HbmReplayBuffer hbm;
   Controller controller;
@@ -92,8 +92,9 @@ struct Bench {
 
   Bench(const std::string& name, Flow flow,
         WeightUpdate weight_update = WeightUpdate::after_backprop)
-      : hbm((name + "_hbm").c_str(), HbmConfig{}, kClock, agent.replay()),
-        controller((name + "_controller").c_str(), agent, kClock, nullptr, false, flow,
+      : hbm((name + "_hbm").c_str(), HbmConfig{}, kClock, agent.replay().capacity(), 3, 2,
+            &agent.replay()),
+        controller((name + "_controller").c_str(), datapath, kClock, nullptr, false, flow,
                    weight_update),
         host((name + "_host").c_str()) {
     for (int u = 0; u < kUnitCount; ++u) {

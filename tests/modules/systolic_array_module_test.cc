@@ -56,7 +56,7 @@ TEST_P(ArrayModule, FastAndPeLevelAgreeBitForBitAndInCycles) {
     for (int which = 0; which < 2; ++which) {
       OpPayload op;
       op.ext().kind = OpExtension::Kind::gemm;
-      op.ext().gemm = {td3::GemmKind::forward, td3::Net::actor, s.m, s.k, s.n, &format};
+      op.ext().gemm = {td3::GemmKind::forward, td3::Net::actor, s.m, s.k, s.n, format};
       op.ext().a = &a;
       op.ext().b = &b;
       op.ext().out = which == 0 ? &out_fast : &out_pe;
@@ -85,25 +85,20 @@ INSTANTIATE_TEST_SUITE_P(Shapes, ArrayModule,
                                          Shape{16, 16, true, 33, 40, 20},
                                          Shape{16, 16, false, 20, 3, 35}));
 
-TEST(ArrayModuleTiming, PapersGemmRunsTheOpsCodeAndTakes77312Cycles) {
+TEST(ArrayModuleTiming, PapersGemmTakes77312Cycles) {
   ArrayConfig config;  // one 16×16 array, no double buffering
   const ClockDomain clock(160.0);
   Testbench tb("tb", 1);
   SystolicArray array("array", config, clock);
   tb.sockets[0].bind(array.socket);
-  int runs = 0;
-  auto code = [&] { ++runs; };
-  const td3::Compute compute(code);
   sc_core::sc_time delay;
   tb.run([&] {
     OpPayload op;
     op.ext().kind = OpExtension::Kind::gemm;
-    op.ext().gemm = {td3::GemmKind::forward, td3::Net::critic, 256, 256, 256, nullptr};
-    op.ext().compute = &compute;
+    op.ext().gemm = {td3::GemmKind::forward, td3::Net::critic, 256, 256, 256, {}};
     delay = tb.transport(0, op.payload());
     EXPECT_EQ(op.ext().cycles, 77312u);
   });
-  EXPECT_EQ(runs, 1);
   EXPECT_EQ(delay, sc_core::sc_time(483.2, sc_core::SC_US));
   EXPECT_EQ(array.stats().busy_cycles(), 77312u);
   EXPECT_EQ(array.stats().action(Counter::macs_fp32), 256u * 256u * 256u);

@@ -106,11 +106,11 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
   td3::ReplayBuffer replay(100, 3, 2);
   Testbench tb("tb", 1);
   HbmConfig config;  // 32 channels of 32 bytes per cycle, 64 cycles of latency
-  HbmReplayBuffer hbm("hbm", config, kClock, replay);
-  td3::ReplayBuffer huge(1000, 1000, 1000);  // 8 MB
+  HbmReplayBuffer hbm("hbm", config, kClock, 100, 3, 2, &replay);
   HbmConfig tiny = config;
-  tiny.capacity_gib = 0.001;
-  EXPECT_THROW(HbmReplayBuffer("small", tiny, kClock, huge), std::invalid_argument);
+  tiny.capacity_gib = 0.001;  // 1 MiB, less than 1000 transitions of 2001 words (8 MB)
+  EXPECT_THROW(HbmReplayBuffer("small", tiny, kClock, 1000, 1000, 1000, nullptr),
+               std::invalid_argument);
   tb.sockets[0].bind(hbm.socket);
   std::vector<float> t = {1, 2, 3, 4, 5, 6, 7, 8, 9, 1};  // s, a, r, s', terminated
   std::vector<float> s2_back(3);
@@ -150,9 +150,6 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   tb.sockets[2].bind(wide.socket);
   tb.sockets[3].bind(noise.socket);
   const td3::FpOp rmsprop = td3::optimizer_op(td3::OptimizerConfig{}, td3::Net::critic, 1000);
-  int updates = 0;
-  auto code = [&] { ++updates; };
-  const td3::Compute compute(code);
   std::vector<sc_time> d;
   tb.run([&] {
     OpPayload op;
@@ -161,7 +158,6 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
     d.push_back(tb.transport(0, op.payload()));
     op.ext().kind = OpExtension::Kind::fp;
     op.ext().fp = rmsprop;
-    op.ext().compute = &compute;
     d.push_back(tb.transport(1, op.payload()));
     d.push_back(tb.transport(2, op.payload()));
     op.ext().kind = OpExtension::Kind::noise;
@@ -172,7 +168,6 @@ TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   // RMSprop: 4 multiplies on 2 multipliers, 3 adds on 1 adder, 2 specials on 1 unit: 3 cycles.
   EXPECT_EQ(d[1], cycles(12 + 1000 * 3));
   EXPECT_EQ(d[2], cycles(12 + 125 * 3));  // 8 lanes
-  EXPECT_EQ(updates, 2);
   EXPECT_EQ(wuu.stats().action(Counter::fp32_multiplies), 4000u);
   EXPECT_EQ(d[3], cycles((3 + 256 * 2 + 768 * 12 + 15) / 16));
 }

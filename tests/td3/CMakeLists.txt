@@ -1,4 +1,5 @@
-td3sim_add_test(td3_test SOURCES gradient_test.cc random_source_test.cc agent_test.cc LIBS td3sim_td3)
+td3sim_add_test(td3_test SOURCES gradient_test.cc random_source_test.cc agent_test.cc program_test.cc
+                LIBS td3sim_td3)
 
 # One full TD3 update against PyTorch (python3-torch, installed by tools/setup.sh --test).
 add_executable(td3_torch_dump torch_dump.cc)

@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <variant>
+
+#include "td3/program.h"
+
 namespace td3sim::td3 {
 namespace {
 
@@ -145,46 +149,33 @@ TEST(Agent, ActionsStayInsideTheBox) {
   }
 }
 
-namespace schedule_test {
-
-// Records the schedule: stages, GEMM shapes, fp32 work; runs every op's code exactly once.
-struct Recorder : Executor {
-  std::vector<Stage> stages;
-  std::vector<std::pair<Stage, GemmOp>> gemms;
-  std::vector<FpOp> updates;
-  int computed = 0;
-  void stage(Stage s) override { stages.push_back(s); }
-  void gemm(const GemmOp& op, Compute compute) override {
-    gemms.emplace_back(stages.back(), op);
-    compute();
-    ++computed;
-  }
-  void loss(const FpOp&, Compute compute) override {
-    compute();
-    ++computed;
-  }
-  void update(const FpOp& op, Compute compute) override {
-    updates.push_back(op);
-    compute();
-    ++computed;
-  }
-};
-
-}  // namespace schedule_test
-
-TEST(Schedule, AnExecutorSeesEveryStageAndOpAndChangesNoResult) {
+// The agent tells its sink every stage and op (td3/program.h's Recorder writes them down), and
+// being told changes nothing it computes.
+TEST(Schedule, ASinkIsToldEveryStageAndOpAndChangesNoResult) {
   Td3Config c = small_config();
   c.critic = {Topology::ts, 1, 20, 12};  // trunk 7 → 20 (12 chosen), heads 20 → 16 → 1
   Agent direct(c, 5, 2, 1.0f, 4), recorded(c, 5, 2, 1.0f, 4);
   fill(direct, 50, 5, 2);
   fill(recorded, 50, 5, 2);
-  schedule_test::Recorder rec;
-  recorded.set_executor(&rec);
+  Recorder told;
+  recorded.set_sink(&told);
   for (int i = 0; i < 2; ++i) {
     direct.train();
     recorded.train();
   }
-  EXPECT_EQ(weights(direct), weights(recorded)) << "the executor must not change the math";
+  EXPECT_EQ(weights(direct), weights(recorded)) << "the sink must not change the math";
+  struct Seen {
+    std::vector<Stage> stages;
+    std::vector<std::pair<Stage, GemmOp>> gemms;
+    std::vector<FpOp> updates;
+    int losses = 0;
+  } rec;
+  for (const Op& op : told.program) {
+    if (const Stage* s = std::get_if<Stage>(&op)) rec.stages.push_back(*s);
+    if (const GemmOp* g = std::get_if<GemmOp>(&op)) rec.gemms.emplace_back(rec.stages.back(), *g);
+    if (const UpdateOp* u = std::get_if<UpdateOp>(&op)) rec.updates.push_back(u->fp);
+    rec.losses += std::holds_alternative<LossOp>(op);
+  }
   const std::vector<Stage> one = {Stage::sample,    Stage::target_actor_fw, Stage::target_critic_fw,
                                   Stage::critic_fw, Stage::critic_loss,     Stage::critic_bp,
                                   Stage::critic_wu};
@@ -195,7 +186,7 @@ TEST(Schedule, AnExecutorSeesEveryStageAndOpAndChangesNoResult) {
     expected.push_back(s);  // the second iteration updates the actor (policy delay 2)
   }
   EXPECT_EQ(rec.stages, expected);
-  EXPECT_EQ(rec.computed, static_cast<int>(rec.gemms.size() + rec.updates.size()) + 3);
+  EXPECT_EQ(rec.losses, 3);
 
   // Critic BP on the TS subset: the trunk's gradient has 12 of 20 columns; the head's first
   // layer's gradient has 12 of its 20 rows, and the deltas it sends down 12 of 20 columns.
