@@ -4,13 +4,13 @@
 # on the same config (default: the paper's, Hopper, TD3lite = bfp12_ts1, batch 256), with tracing
 # off, evaluations and checkpoints out of the way. Target: systemc / functional <= 1.10.
 # Also times `td3sim estimate -n 100` on the paper's config (target: seconds).
-# Builds nothing: expects build/release/src/top/td3sim (cmake --build --preset release).
+# Builds nothing: expects build/release/src/cli/td3sim (cmake --build --preset release).
 #   bench/compare_models.sh               # ROUNDS=3 STEPS=1500 START=500 ENV=hopper VARIANT=bfp12_ts1
 # Each model runs ROUNDS times, interleaved; the best time of each is kept.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-td3sim="$root/build/release/src/top/td3sim"
+td3sim="$root/build/release/src/cli/td3sim"
 rounds="${ROUNDS:-3}"
 steps="${STEPS:-1500}"
 start="${START:-500}"

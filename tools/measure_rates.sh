@@ -2,7 +2,7 @@
 # Measures each learning variant's training rate, one run at a time on one thread, for the power
 # analysis's cost model (tools/power_analysis.py): a 3000-step run with 1000 random start steps
 # (2000 training iterations, no evaluation, no checkpoint) per (robot, variant), timed whole.
-#   tools/measure_rates.sh build/release/src/top/td3sim > docs/results/power/rates.csv
+#   tools/measure_rates.sh build/release/src/cli/td3sim > docs/results/power/rates.csv
 set -euo pipefail
 td3sim=${1:?usage: measure_rates.sh TD3SIM [ENVS] [VARIANTS]}
 envs=${2:-hopper walker2d}

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 bash tools/setup.sh
 cmake --preset release
 cmake --build --preset release --target td3sim
-td3sim=build/release/src/top/td3sim
+td3sim=build/release/src/cli/td3sim
 if [ $# -eq 0 ] && [ -f runs/run_hopper_seed0/checkpoint/manifest.json ]; then
   exec "$td3sim" run --resume runs/run_hopper_seed0
 fi

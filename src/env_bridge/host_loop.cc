@@ -34,4 +34,16 @@ Iteration full_iteration(const HostStep& host, AgentPort& port, const std::vecto
   return it;
 }
 
+void run_host_loop(const HostStep& host, const std::function<std::vector<double>()>& reset,
+                   AgentPort& port, std::vector<float>& obs, int64_t& step, int64_t start_steps,
+                   const std::function<bool()>& more,
+                   const std::function<void(const Iteration&)>& after) {
+  while (more()) {
+    const Iteration it = full_iteration(host, port, obs, step, start_steps);
+    obs = it.result.terminated || it.result.truncated ? to_float(reset()) : it.next_obs;
+    ++step;
+    after(it);
+  }
+}
+
 }  // namespace td3sim::env

@@ -65,6 +65,14 @@ Iteration full_iteration(const HostStep& host, AgentPort& port, const std::vecto
 Iteration full_iteration(Environment& env, AgentPort& port, const std::vector<float>& obs,
                          int64_t step, int64_t start_steps);
 
+// The host loop, written once for runs and estimates: full iterations from step `step` on while
+// `more()`, `step` moved on after each and `obs` the next observation (the first of a new episode,
+// from `reset`, when the last one ended); then `after(iteration)`.
+void run_host_loop(const HostStep& host, const std::function<std::vector<double>()>& reset,
+                   AgentPort& port, std::vector<float>& obs, int64_t& step, int64_t start_steps,
+                   const std::function<bool()>& more,
+                   const std::function<void(const Iteration&)>& after);
+
 std::vector<float> to_float(const std::vector<double>& v);
 std::vector<double> to_double(const std::vector<float>& v);
 

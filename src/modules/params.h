@@ -1,6 +1,6 @@
 #pragma once
 // The accelerator modules' parameters: one plain struct per module (configs/hw/*.yaml; the
-// config layer reads them, src/top/config.cc), with each default and its meaning. No SystemC
+// config layer reads them, src/config/schema.h), with each default and its meaning. No SystemC
 // here, so the config layer and plain tests build without it; the modules include this header.
 
 #include <cstdint>

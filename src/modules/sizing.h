@@ -1,6 +1,6 @@
 #pragma once
 // The sizing rules: parameters left at 0 that follow others, applied once the config is read
-// (src/top/config.cc calls them) so the written config is fully resolved. Plain C++, beside the
+// (src/config/config.cc calls them) so the written config is fully resolved. Plain C++, beside the
 // modules whose parameters they set (docs/calibration.md gives their reasons).
 
 #include <initializer_list>

@@ -52,7 +52,7 @@ struct Networks {
   int64_t critic_params() const { return trunk.params() + 2 * head.params(); }
 };
 
-// The agent's walk through one command, written down (agent.cc and network_impl.h take the same
+// The agent's walk through one command, written down (agent.cc and network.h take the same
 // steps and compute them).
 class Walk {
  public:

@@ -1,7 +1,6 @@
 // The accelerator's side of summary.json: FIPS, time by phase and by unit, utilisation, buffers,
 // resources and power, all built from the top's one list of units (Td3liteTop::units_).
 #include "top/td3lite_top.h"
-#include "top/train.h"
 
 namespace td3sim {
 

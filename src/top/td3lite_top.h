@@ -30,6 +30,7 @@
 
 #include <tlm_utils/tlm_quantumkeeper.h>  // needs <systemc> first
 
+#include "config/config.h"
 #include "env_bridge/host_loop.h"
 #include "env_bridge/pcie_bridge.h"
 #include "modules/bram_buffer.h"
@@ -40,7 +41,6 @@
 #include "modules/lfsr_noise.h"
 #include "modules/systolic_array.h"
 #include "modules/tracer.h"
-#include "top/config.h"
 
 namespace td3sim {
 
@@ -62,6 +62,10 @@ struct IterationTime {
   static std::vector<std::string> phase_names();  // the order of phase_cycles
   IterationTime& operator+=(const IterationTime& o);
 };
+
+// "the design does not fit the <device>: lut 319% of its capacity" for the accelerator's
+// resources (its report's "resources") when they do not fit; "" when they do.
+std::string design_misfit(const nlohmann::json& resources);
 
 class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
  public:

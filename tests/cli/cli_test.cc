@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "cli/cli_helpers.h"
-#include "top/config.h"
+#include "config/config.h"
 
 namespace td3sim {
 namespace {

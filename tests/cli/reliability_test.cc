@@ -16,8 +16,8 @@
 #include <string>
 
 #include "cli/run_results.h"
-#include "top/files.h"
-#include "top/npy.h"
+#include "io/files.h"
+#include "io/npy.h"
 
 namespace td3sim {
 namespace {

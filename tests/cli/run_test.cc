@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "cli/run_results.h"
-#include "top/statistics.h"
+#include "experiments/statistics.h"
 
 namespace td3sim {
 namespace {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Slurm backend against a real one-node Slurm (CI; a few minutes at most):
-#   tests/cluster/slurm_sweep_test.sh [TD3SIM]     TD3SIM: default build/release/src/top/td3sim
+#   tests/cluster/slurm_sweep_test.sh [TD3SIM]     TD3SIM: default build/release/src/cli/td3sim
 # Installs Slurm's Debian packages if missing, starts munged, slurmctld and slurmd on 127.0.0.1
 # under a private directory (tools/slurm_local.sh), submits a sweep of 8 short runs through
 # `td3sim sweep --backend slurm` (2 runs per array task), requeues one task while its first run
@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 start=$SECONDS
-td3sim=$(realpath "${1:-build/release/src/top/td3sim}")
+td3sim=$(realpath "${1:-build/release/src/cli/td3sim}")
 [ -x "$td3sim" ] || { echo "slurm_sweep_test: no td3sim binary at $td3sim" >&2; exit 2; }
 
 bash tools/slurm_local.sh install

@@ -1,6 +1,6 @@
 // Loading, composing, overriding and validating run configs; each kind of bad input gives one
 // line naming the source, key path, value and what is allowed.
-#include "top/config.h"
+#include "config/config.h"
 
 #include <gtest/gtest.h>
 

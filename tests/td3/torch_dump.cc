@@ -6,7 +6,7 @@
 #include <string>
 
 #include "td3/agent.h"
-#include "top/npy.h"
+#include "io/npy.h"
 
 namespace {
 

@@ -1,0 +1,121 @@
+#include "run/estimate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "env_bridge/host_loop.h"
+#include "run/train.h"
+#include "run/trainer.h"
+#include "td3/agent.h"
+#include "td3/program.h"
+#include "top/td3lite_top.h"
+
+namespace td3sim {
+
+using json = nlohmann::json;
+using env::to_float;
+
+namespace {
+
+// `fill` random start steps, then `iterations` training steps, through `port`: the loop of
+// estimate and of the CPU baseline (`at_fill` runs when the fill is done).
+void fill_and_train(const env::HostStep& host, const std::function<std::vector<double>()>& reset,
+                    std::vector<float> obs, env::AgentPort& port, int64_t fill, int64_t iterations,
+                    const std::function<void()>& at_fill = {}) {
+  int64_t step = 0;
+  auto more = [&] {
+    if (step == fill && at_fill) at_fill();
+    return step < fill + iterations;
+  };
+  env::run_host_loop(host, reset, port, obs, step, fill, more, [](const env::Iteration&) {});
+}
+
+// The host of the timing-only mode: no MuJoCo; every step returns zeros, and its time is the
+// config's (env.host_step_us).
+env::HostStep no_host(int obs_dim) {
+  return [obs_dim](const std::vector<double>&) {
+    env::StepResult r;
+    r.obs.assign(static_cast<size_t>(obs_dim), 0.0);
+    return r;
+  };
+}
+
+}  // namespace
+
+json estimate(const Config& config, const EstimateOptions& options) {
+  if (options.timing_only && config.hw.host.step_time == "measured") {
+    throw ConfigError(
+        "estimate --timing-only: hw.host.step_time is measured, and the timing-only mode runs no "
+        "MuJoCo to measure (allowed: hw.host.step_time=config, which charges env.host_step_us)");
+  }
+  if (options.timing_only && options.cpu_iterations > 0) {
+    throw ConfigError(
+        "estimate --timing-only: --cpu-iterations times this machine's golden agent, which the "
+        "timing-only mode does not run (allowed: one of the two)");
+  }
+  if (!options.timing_only) check_memory(config);
+  Config c = config;
+  c.td3.start_steps = static_cast<int>(options.fill);
+  const env::EnvSpec& spec = env::env_spec(c.env.name);
+  std::unique_ptr<env::Environment> env;
+  std::unique_ptr<td3::Agent> agent;
+  std::unique_ptr<td3::Datapath> datapath;
+  if (options.timing_only) {
+    datapath = std::make_unique<td3::TimingDatapath>(c.td3, spec.obs_dim, spec.act_dim);
+  } else {
+    env = env::Environment::make(c.env);
+    agent =
+        std::make_unique<td3::Agent>(c.td3, spec.obs_dim, spec.act_dim, max_action(*env), c.seed);
+    datapath = std::make_unique<td3::AgentDatapath>(*agent);
+  }
+  Td3liteTop top("td3lite", c, *datapath, trace_path(c, "traces/estimate.vcd"));
+  top.run([&] {
+    if (options.timing_only) {
+      const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
+      fill_and_train(
+          no_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), top, options.fill,
+          options.iterations);
+    } else {
+      fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
+                     [&] { return env->reset(); }, to_float(env->reset(c.seed)), top, options.fill,
+                     options.iterations);
+    }
+    top.fence();
+  });
+  json r = top.report();
+  r["timing_only"] = options.timing_only;
+  if (options.cpu_iterations > 0) {
+    const double cpu_fips = cpu_baseline_fips(config, options.fill, options.cpu_iterations);
+    r["this_cpu"] = {{"fips", cpu_fips},
+                     {"iterations", options.cpu_iterations},
+                     {"what",
+                      "td3sim's fp32 golden agent (TD3-ori: fp32 GEMMs, separate critics) on this "
+                      "machine, one thread: full iterations (decide, MuJoCo step, store, train) "
+                      "after the same fill, wall clock, no SystemC"}};
+    r["speedup_over_this_cpu"] = r["fips"].get<double>() / cpu_fips;
+  }
+  return r;
+}
+
+double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations) {
+  Config c = config;
+  c.td3.start_steps = static_cast<int>(fill);
+  c.td3.threads = 1;
+  c.td3.numerics = td3::NumericsConfig{};  // fp32 on every GEMM
+  c.td3.critic = td3::CriticShape{};       // separate critics
+  std::unique_ptr<env::Environment> env = env::Environment::make(c.env);
+  td3::Agent agent(c.td3, env->spec().obs_dim, env->spec().act_dim, max_action(*env), c.seed);
+  env::GoldenPort port(agent);
+  std::chrono::steady_clock::time_point start;
+  fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
+                 [&] { return env->reset(); }, to_float(env->reset(c.seed)), port, fill, iterations,
+                 [&] { start = std::chrono::steady_clock::now(); });
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return static_cast<double>(iterations) / std::max(wall, 1e-9);
+}
+
+}  // namespace td3sim

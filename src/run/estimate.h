@@ -1,0 +1,34 @@
+#pragma once
+// `td3sim estimate` and this machine's CPU baseline: a short fill and a few full iterations
+// through the SystemC model (or the golden agent alone), reported, with no run directory.
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+
+#include "config/config.h"
+
+namespace td3sim {
+
+struct EstimateOptions {
+  int64_t iterations = 20;     // full iterations that train, after
+  int64_t fill = 1000;         // random start steps into the replay buffer
+  int64_t cpu_iterations = 0;  // > 0: this machine's baseline too (cpu_baseline_fips)
+  bool timing_only = false;    // no math and no MuJoCo: the same schedule, timed
+};
+
+// `td3sim estimate`: `fill` random steps into the replay buffer, then `iterations` full
+// iterations through the SystemC model; returns the accelerator's report over those iterations
+// (FIPS, time by phase and by unit, resources, power). In full, the golden agent learns as in a
+// run and MuJoCo steps; timing only, the controller times the programs td3/program.h derives
+// from the config and the host charges env.host_step_us per step: the same cycles, FIPS,
+// resources and power (tests/cli/timing_only_test.cc), with no training math at all. With
+// cpu_iterations > 0 it adds this machine's baseline and the modelled speed-up over it. Writes
+// nothing except a trace when config.trace asks for one.
+nlohmann::json estimate(const Config& config, const EstimateOptions& options);
+
+// This machine's FIPS for the paper's CPU baseline: td3sim's golden agent in fp32 with separate
+// critics (TD3-ori), one thread, on the config's robot and batch: `fill` random steps, then
+// `iterations` timed full iterations (decide, MuJoCo step, store, train), wall clock.
+double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations);
+
+}  // namespace td3sim
