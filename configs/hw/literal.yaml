@@ -58,7 +58,6 @@ pcie:                         # pcie_bridge (the U50: Gen3 ×16)
   latency_ns: 1000            # L0 per transfer (descriptor, doorbell, completion)
 host:
   step_time: config           # config: env.host_step_us per step; measured: the live wall time
-quantum_cycles: 100000        # the host's TLM quantum
 flow: sequential              # sequential: the paper's Fig. 3; overlapped: host step and PCIe of step t+1 beside training t (docs/accelerator.md)
 resources: {include: costs/resources.yaml}  # resource cost table (docs/costs.md)
 energy: {include: costs/energy.yaml}        # energy per action (docs/costs.md)

@@ -49,7 +49,6 @@ struct HwConfig {
   modules::NoiseConfig noise;                      // lfsr_noise
   env::PcieConfig pcie;                            // pcie_bridge
   HostConfig host;                                 // the host loop
-  int64_t quantum_cycles = 100000;                 // the host's TLM quantum, in accelerator cycles
   modules::Flow flow = modules::Flow::sequential;  // controller: the paper's flow, or overlapped
   modules::WeightUpdate weight_update = modules::WeightUpdate::after_backprop;  // or layerwise
   modules::ResourceCosts resources;  // resource cost table (configs/hw/costs/resources.yaml)

@@ -217,7 +217,6 @@ void visit(V& v, HwConfig& c) {
   v.section("noise", c.noise);
   v.section("pcie", c.pcie);
   v.section("host", c.host);
-  v.field("quantum_cycles", c.quantum_cycles, Range{1, 1e12});
   v.field("flow", c.flow);
   v.field("weight_update", c.weight_update);
   v.table("resources", c.resources);

@@ -9,12 +9,11 @@ namespace td3sim::modules {
 
 BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
                        const ClockDomain& clock, Tracer* tracer, int trace_value)
-    : sc_module(name), config_(config), clock_(clock), tracer_(tracer), trace_value_(trace_value) {
+    : UnitModule(name, clock), config_(config), tracer_(tracer), trace_value_(trace_value) {
   if (config.capacity_kib < 0 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
     throw std::invalid_argument(std::string(basename()) +
                                 ": capacity_kib >= 0, word_bits and ports >= 1, latency >= 0");
   }
-  socket.register_b_transport(this, &BramBuffer::b_transport);
 }
 
 void BramBuffer::reserve(const std::string& region, int64_t bytes) {
@@ -76,7 +75,7 @@ Resources BramBuffer::resources(const Costing&) const {
   return {0, 0, static_cast<double>(bram36()), 0, static_cast<double>(uram288())};
 }
 
-void BramBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void BramBuffer::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OccupancyExtension* occupancy = nullptr;
   trans.get_extension(occupancy);
   const int64_t bytes = trans.get_data_length();

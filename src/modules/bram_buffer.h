@@ -21,14 +21,13 @@
 #include "modules/params.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-class BramBuffer : public sc_core::sc_module, public Accounted {
+class BramBuffer : public UnitModule {
  public:
-  UnitTargetSocket<BramBuffer> socket{"socket"};
-
   BramBuffer(sc_core::sc_module_name name, const BramConfig& config, const ClockDomain& clock,
              Tracer* tracer = nullptr, int trace_value = 0);
 
@@ -59,20 +58,16 @@ class BramBuffer : public sc_core::sc_module, public Accounted {
     return of(n, Counter::bytes_read) * k.energy.bram_read_pj_per_byte +
            of(n, Counter::bytes_written) * k.energy.bram_write_pj_per_byte;
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
   const BramConfig& config() const { return config_; }
 
  private:
   // Blocks of `block_bits` bits, `width` bits wide, that hold the buffer's capacity.
   int64_t blocks(int width, int64_t block_bits) const;
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
 
   BramConfig config_;
-  ClockDomain clock_;
   Tracer* tracer_;
   int trace_value_;
-  UnitStats stats_;
   int64_t reserved_ = 0, dynamic_ = 0, peak_ = 0;
   bool warned_ = false;
 };

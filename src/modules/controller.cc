@@ -11,14 +11,6 @@ namespace td3sim::modules {
 using sc_core::sc_time;
 using td3::Stage;
 
-const char* unit_name(Unit u) {
-  static const char* const names[kUnitCount] = {
-      "systolic_array", "fp_bfp_converter",  "loss_unit",     "wuu",
-      "lfsr_noise",     "hbm_replay_buffer", "weight_buffer", "intermediate_buffer",
-      "gradient_buffer"};
-  return names[static_cast<int>(u)];
-}
-
 std::vector<std::string> trace_units() {
   std::vector<std::string> names;
   for (int u = 0; u < kUnitCount; ++u) names.push_back(unit_name(static_cast<Unit>(u)));
@@ -131,7 +123,10 @@ void Controller::occupy(Unit buffer, const OccupancyExtension& change) {
 void Controller::advance(uint64_t cycles) {
   local_ += cycles;
   cycle_ += cycles;
-  if (current_stage_ >= 0) stage_cycles_[current_stage_] += cycles;
+  if (current_stage_ >= 0) {
+    stage_cycles_[current_stage_] += cycles;
+    stats_.busy(cycles);
+  }
   if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
@@ -354,7 +349,7 @@ void Controller::sample(const td3::SampleOp& s) {
   OpExtension& op = op_.ext();
   op.kind = OpExtension::Kind::sample;
   op.sample = s;
-  const uint64_t hbm_cycles = send(Unit::hbm);
+  const uint64_t hbm_cycles = send(Unit::hbm_replay_buffer);
   const int64_t bytes = s.transitions * s.bytes_per_transition;
   const uint64_t write =
       memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, bytes, 0, filling(bytes));
@@ -489,7 +484,7 @@ void Controller::store(const Command& c) {
   p.set_data_ptr(reinterpret_cast<unsigned char*>(const_cast<float*>(c.data.data())));
   p.set_data_length(static_cast<unsigned int>(bytes));
   p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  const uint64_t cycles = transport(Unit::hbm, p, 0);
+  const uint64_t cycles = transport(Unit::hbm_replay_buffer, p, 0);
   if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
     throw std::runtime_error("controller: the HBM replay buffer refused a transition");
   }

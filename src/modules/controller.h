@@ -60,24 +60,10 @@
 #include "modules/tracer.h"
 #include "modules/unit.h"
 #include "modules/unit_protocol.h"
+#include "modules/units.h"
 #include "td3/program.h"
 
 namespace td3sim::modules {
-
-// The units a controller drives, in the order of its initiator sockets (and of trace signals).
-enum class Unit {
-  systolic_array,
-  fp_bfp_converter,
-  loss_unit,
-  wuu,
-  lfsr_noise,
-  hbm,
-  weight_buffer,
-  intermediate_buffer,
-  gradient_buffer,
-};
-inline constexpr int kUnitCount = 9;
-const char* unit_name(Unit u);
 
 // Trace signals: the busy bits are the units above, then `pcie` and `host` (the bridge's); the
 // values below. `op` codes: 0 none, 1 forward GEMM, 2 backward GEMM, 3 gradient GEMM, 4 loss,
@@ -96,7 +82,7 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
-class Controller : public sc_core::sc_module {
+class Controller : public sc_core::sc_module, public Accounted {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
                             kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
@@ -120,9 +106,14 @@ class Controller : public sc_core::sc_module {
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
   void restore_stage_cycles(const std::array<uint64_t, td3::kStageCount>& c) { stage_cycles_ = c; }
 
-  Resources resources(const Costing& k) const {
+  // Accounted: busy while a stage runs (the cycles of stage_cycles()); its FFs and LUTs; no
+  // energy of its own (its sequencing is in the static power).
+  Resources resources(const Costing& k) const override {
     return {k.resources.controller_ff, k.resources.controller_lut, 0, 0};
   }
+  double energy_pj(const Counts&, const Costing&) const override { return 0.0; }
+  UnitStats& stats() override { return stats_; }
+  const UnitStats& stats() const override { return stats_; }
 
  private:
   struct Command {
@@ -193,6 +184,7 @@ class Controller : public sc_core::sc_module {
   std::unique_ptr<OccupancyExtension> occupancy_ = std::make_unique<OccupancyExtension>();
   std::vector<float> state_;  // the kState register
   std::array<uint64_t, td3::kStageCount> stage_cycles_{};
+  UnitStats stats_;
 
   std::deque<Command> queue_;
   sc_core::sc_event arrived_, done_;

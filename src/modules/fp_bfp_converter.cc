@@ -6,11 +6,10 @@ namespace td3sim::modules {
 
 FpBfpConverter::FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
                                const ClockDomain& clock)
-    : sc_module(name), config_(config), clock_(clock) {
+    : UnitModule(name, clock), config_(config) {
   if (config.elements_per_cycle < 1 || config.latency < 0) {
     throw std::invalid_argument("fp_bfp_converter: elements_per_cycle >= 1, latency >= 0");
   }
-  socket.register_b_transport(this, &FpBfpConverter::b_transport);
 }
 
 uint64_t FpBfpConverter::cycles(int64_t elements) const {
@@ -19,7 +18,7 @@ uint64_t FpBfpConverter::cycles(int64_t elements) const {
                                                      config_.elements_per_cycle);
 }
 
-void FpBfpConverter::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void FpBfpConverter::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = op_of(trans);
   if (!op) return;
   op->cycles = cycles(op->elements);

@@ -13,14 +13,13 @@
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-class FpBfpConverter : public sc_core::sc_module, public Accounted {
+class FpBfpConverter : public UnitModule {
  public:
-  UnitTargetSocket<FpBfpConverter> socket{"socket"};
-
   FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
                  const ClockDomain& clock);
   uint64_t cycles(int64_t elements) const;
@@ -33,15 +32,11 @@ class FpBfpConverter : public sc_core::sc_module, public Accounted {
   double energy_pj(const Counts& n, const Costing& k) const override {
     return of(n, Counter::conversions) * k.energy.conversion_pj;
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
 
  private:
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
 
   ConverterConfig config_;
-  ClockDomain clock_;
-  UnitStats stats_;
 };
 
 }  // namespace td3sim::modules

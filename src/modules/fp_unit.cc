@@ -8,13 +8,12 @@
 namespace td3sim::modules {
 
 FpUnit::FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock)
-    : sc_module(name), config_(config), clock_(clock) {
+    : UnitModule(name, clock), config_(config) {
   if (config.multipliers < 1 || config.adders < 1 || config.special_units < 1 || config.lanes < 1 ||
       config.latency < 0) {
     throw std::invalid_argument(std::string(basename()) +
                                 ": multipliers, adders, special_units, lanes >= 1, latency >= 0");
   }
-  socket.register_b_transport(this, &FpUnit::b_transport);
 }
 
 uint64_t FpUnit::cycles(const td3::FpOp& op) const {
@@ -26,7 +25,7 @@ uint64_t FpUnit::cycles(const td3::FpOp& op) const {
                                ceil_div(op.elements, config_.lanes) * per_element);
 }
 
-void FpUnit::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void FpUnit::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = op_of(trans);
   if (!op) return;
   const td3::FpOp& f = op->fp;

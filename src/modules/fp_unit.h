@@ -16,14 +16,13 @@
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-class FpUnit : public sc_core::sc_module, public Accounted {
+class FpUnit : public UnitModule {
  public:
-  UnitTargetSocket<FpUnit> socket{"socket"};
-
   FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::FpOp& op) const;
   Resources resources(const Costing& k) const override {  // lanes × its fp32 operators
@@ -38,16 +37,12 @@ class FpUnit : public sc_core::sc_module, public Accounted {
            of(n, Counter::fp32_adds) * k.energy.fp32_add_pj +
            of(n, Counter::fp32_specials) * k.energy.fp32_special_pj;
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
   const FpUnitConfig& config() const { return config_; }
 
  private:
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
 
   FpUnitConfig config_;
-  ClockDomain clock_;
-  UnitStats stats_;
 };
 
 }  // namespace td3sim::modules

@@ -12,9 +12,8 @@ namespace td3sim::modules {
 HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config,
                                  const ClockDomain& clock, int64_t capacity, int obs_dim,
                                  int act_dim, td3::ReplayBuffer* storage)
-    : sc_module(name),
+    : UnitModule(name, clock),
       config_(config),
-      clock_(clock),
       capacity_(capacity),
       obs_dim_(obs_dim),
       act_dim_(act_dim),
@@ -28,8 +27,6 @@ HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& 
                                 " transitions (" + std::to_string(storage_bytes()) +
                                 " bytes) does not fit in capacity_gib");
   }
-  socket.register_b_transport(this, &HbmReplayBuffer::b_transport);
-  socket.register_transport_dbg(this, &HbmReplayBuffer::transport_dbg);
 }
 
 int64_t HbmReplayBuffer::transition_bytes() const {
@@ -56,7 +53,7 @@ uint64_t HbmReplayBuffer::sample_cycles(int64_t transitions, int64_t bytes_per_t
                                    ceil_div(bytes_per_transition, config_.bytes_per_cycle));
 }
 
-void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void HbmReplayBuffer::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = nullptr;
   trans.get_extension(op);
   uint64_t cycles = 0;
@@ -85,7 +82,7 @@ void HbmReplayBuffer::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_t
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 }
 
-unsigned int HbmReplayBuffer::transport_dbg(tlm::tlm_generic_payload& trans) {
+unsigned int HbmReplayBuffer::debug_transport(tlm::tlm_generic_payload& trans) {
   if (!storage_) {
     trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
     return 0;

@@ -20,16 +20,15 @@
 #include "modules/clock.h"
 #include "modules/params.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 #include "td3/replay_buffer.h"
 
 namespace td3sim::modules {
 
-class HbmReplayBuffer : public sc_core::sc_module, public Accounted {
+class HbmReplayBuffer : public UnitModule {
  public:
   static constexpr uint64_t kTransitionAddress = 0;
-
-  UnitTargetSocket<HbmReplayBuffer> socket{"socket"};
 
   // A ring of `capacity` transitions of these dimensions; `storage` holds them (null: none).
   // Throws std::invalid_argument when the ring does not fit in capacity_gib.
@@ -45,20 +44,16 @@ class HbmReplayBuffer : public sc_core::sc_module, public Accounted {
   double energy_pj(const Counts& n, const Costing& k) const override {
     return (of(n, Counter::bytes_read) + of(n, Counter::bytes_written)) * k.energy.hbm_pj_per_byte;
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
 
  private:
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
-  unsigned int transport_dbg(tlm::tlm_generic_payload& trans);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
+  unsigned int debug_transport(tlm::tlm_generic_payload& trans) override;
 
   HbmConfig config_;
-  ClockDomain clock_;
   int64_t capacity_;
   int obs_dim_, act_dim_;
   td3::ReplayBuffer* storage_;
-  int64_t stored_ = 0;  // transitions written since the start (timing only: no storage)
-  UnitStats stats_;
+  int64_t stored_ = 0;             // transitions written since the start (timing only: no storage)
   std::vector<float> transition_;  // the packed transition being stored
 };
 

@@ -6,11 +6,10 @@ namespace td3sim::modules {
 
 LfsrNoise::LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config,
                      const ClockDomain& clock)
-    : sc_module(name), config_(config), clock_(clock) {
+    : UnitModule(name, clock), config_(config) {
   if (config.words_per_cycle < 1 || config.words_per_index < 1 || config.words_per_normal < 1) {
     throw std::invalid_argument("lfsr_noise: words_per_cycle, _index and _normal must be >= 1");
   }
-  socket.register_b_transport(this, &LfsrNoise::b_transport);
 }
 
 uint64_t LfsrNoise::cycles(const td3::NoiseOp& op) const {
@@ -19,7 +18,7 @@ uint64_t LfsrNoise::cycles(const td3::NoiseOp& op) const {
   return static_cast<uint64_t>((words + config_.words_per_cycle - 1) / config_.words_per_cycle);
 }
 
-void LfsrNoise::b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void LfsrNoise::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = op_of(trans);
   if (!op) return;
   op->cycles = cycles(op->noise);

@@ -13,14 +13,13 @@
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-class LfsrNoise : public sc_core::sc_module, public Accounted {
+class LfsrNoise : public UnitModule {
  public:
-  UnitTargetSocket<LfsrNoise> socket{"socket"};
-
   LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config, const ClockDomain& clock);
   uint64_t cycles(const td3::NoiseOp& op) const;
   // LFSR words for these counts of actions (the power model's): uniforms, indices, normals.
@@ -35,15 +34,11 @@ class LfsrNoise : public sc_core::sc_module, public Accounted {
     return words(of(n, Counter::uniforms), of(n, Counter::indices), of(n, Counter::normals)) *
            k.energy.lfsr_word_pj;
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
 
  private:
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
 
   NoiseConfig config_;
-  ClockDomain clock_;
-  UnitStats stats_;
 };
 
 }  // namespace td3sim::modules

@@ -13,14 +13,13 @@ using tlm::tlm_generic_payload;
 
 SystolicArray::SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config,
                              const ClockDomain& clock)
-    : sc_module(name), config_(config), clock_(clock) {
+    : UnitModule(name, clock), config_(config) {
   if (config.shape.rows < 1 || config.shape.cols < 1 || config.count < 1) {
     throw std::invalid_argument("systolic_array: rows, cols and count must be at least 1");
   }
   if (config.split == Split::heads && config.count < 2) {
     throw std::invalid_argument("systolic_array: split heads needs count >= 2 (one half per head)");
   }
-  socket.register_b_transport(this, &SystolicArray::b_transport);
 }
 
 int64_t SystolicArray::pe_count() const {
@@ -98,7 +97,7 @@ int SystolicArray::accumulator_bits(const numerics::NumberFormat& pe) const {
   return 2 * numerics::operand_bits(pe) + log2_k;
 }
 
-void SystolicArray::b_transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {
+void SystolicArray::transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {
   OpExtension* op = op_of(trans);
   if (!op) return;
   const td3::GemmOp& g = op->gemm;

@@ -16,14 +16,13 @@
 #include "modules/costs.h"
 #include "modules/systolic_array_core.h"
 #include "modules/unit.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::modules {
 
-class SystolicArray : public sc_core::sc_module, public Accounted {
+class SystolicArray : public UnitModule {
  public:
-  UnitTargetSocket<SystolicArray> socket{"socket"};
-
   SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config, const ClockDomain& clock);
 
   const ArrayConfig& config() const { return config_; }
@@ -46,16 +45,12 @@ class SystolicArray : public sc_core::sc_module, public Accounted {
            of(n, Counter::macs_bfp) *
                (k.energy.bfp_mac_pj_base + k.energy.bfp_mac_pj_per_bit2 * bits * bits);
   }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
 
  private:
-  void b_transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay);
+  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
   uint64_t run_explicit(const OpExtension& op);
 
   ArrayConfig config_;
-  ClockDomain clock_;
-  UnitStats stats_;
   int64_t max_m_ = 0, max_k_ = 0;  // the largest GEMM rows and reduction seen: accumulator sizing
 };
 

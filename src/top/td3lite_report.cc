@@ -1,10 +1,11 @@
 // The accelerator's side of summary.json: FIPS, time by phase and by unit, utilisation, buffers,
-// resources and power, all built from the top's one list of units (Td3liteTop::units_).
+// resources and power, all built from the top's one list of units (Td3liteTop::accounted_).
 #include "top/td3lite_top.h"
 
 namespace td3sim {
 
 using json = nlohmann::json;
+using modules::Unit;
 
 double Td3liteTop::fips() const {
   const double s = seconds(training_total_);
@@ -47,7 +48,7 @@ json Td3liteTop::report() const {
   // Units: cumulative over the whole run (random start steps included); busy cycles of the
   // PCIe bridge are picoseconds.
   json units;
-  for (const Entry& e : units_) {
+  for (const Entry& e : accounted_) {
     json u;
     u["busy"] = e.unit->stats().busy_cycles();
     u["busy_unit"] = e.unit == &pcie_ ? "ps" : "cycles";
@@ -55,19 +56,21 @@ json Td3liteTop::report() const {
     units[e.name] = u;
   }
   r["units"] = units;
-  const uint64_t macs = array_.stats().action(modules::Counter::macs_fp32) +
-                        array_.stats().action(modules::Counter::macs_bfp);
-  const double pe = static_cast<double>(array_.pe_count());
-  const uint64_t array_busy = array_.stats().busy_cycles();
+  const modules::SystolicArray& array = unit<modules::SystolicArray>(Unit::systolic_array);
+  const uint64_t macs = array.stats().action(modules::Counter::macs_fp32) +
+                        array.stats().action(modules::Counter::macs_bfp);
+  const double pe = static_cast<double>(array.pe_count());
+  const uint64_t array_busy = array.stats().busy_cycles();
+  const modules::Counts& array_training = training_counts_[accounted_index(array.basename())];
   // The training iterations' MACs, and the FIPS these PEs would reach if every one of them did a
   // useful MAC on every cycle and nothing else took time: the ceiling of any schedule.
   const double macs_per_iteration =
-      static_cast<double>(of(training_counts_[0], modules::Counter::macs_fp32) +
-                          of(training_counts_[0], modules::Counter::macs_bfp)) /
+      static_cast<double>(of(array_training, modules::Counter::macs_fp32) +
+                          of(array_training, modules::Counter::macs_bfp)) /
       n;
   const double peak_fips = macs_per_iteration > 0 ? pe * clock_.hz() / macs_per_iteration : 0.0;
   r["array"] = {
-      {"pe_count", array_.pe_count()},
+      {"pe_count", array.pe_count()},
       {"macs", macs},
       {"utilisation_while_busy", array_busy ? static_cast<double>(macs) / (pe * array_busy) : 0.0},
       {"macs_per_iteration", macs_per_iteration},
@@ -75,7 +78,8 @@ json Td3liteTop::report() const {
       {"share_of_peak", peak_fips > 0 ? fips() / peak_fips : 0.0},
   };
   json buffers;
-  for (const modules::BramBuffer* b : {&weight_buffer_, &intermediate_buffer_, &gradient_buffer_}) {
+  for (const Unit u : {Unit::weight_buffer, Unit::intermediate_buffer, Unit::gradient_buffer}) {
+    const modules::BramBuffer* b = &unit<modules::BramBuffer>(u);
     buffers[b->basename()] = {{"capacity_bytes", b->capacity_bytes()},
                               {"reserved_bytes", b->reserved_bytes()},
                               {"peak_bytes", b->peak_bytes()},
@@ -83,7 +87,8 @@ json Td3liteTop::report() const {
                               {"uram288", b->uram288()}};
   }
   r["buffers"] = buffers;
-  r["hbm"] = {{"storage_bytes", hbm_.storage_bytes()}, {"occupancy_bytes", hbm_.occupancy_bytes()}};
+  const modules::HbmReplayBuffer& hbm = unit<modules::HbmReplayBuffer>(Unit::hbm_replay_buffer);
+  r["hbm"] = {{"storage_bytes", hbm.storage_bytes()}, {"occupancy_bytes", hbm.occupancy_bytes()}};
   r["resources"] = resources();
   r["power"] = power();
   return r;
@@ -100,8 +105,7 @@ modules::Costing Td3liteTop::costing() const {
 json Td3liteTop::resources() const {
   const modules::Costing k = costing();
   std::vector<std::pair<std::string, modules::Resources>> parts;
-  for (const Entry& e : units_) parts.emplace_back(e.name, e.unit->resources(k));
-  parts.emplace_back("controller", controller_.resources(k));
+  for (const Entry& e : accounted_) parts.emplace_back(e.name, e.unit->resources(k));
   parts.emplace_back("shell", config_.hw.resources.shell);
   auto as_json = [](const modules::Resources& r) {
     return json{
@@ -151,13 +155,13 @@ json Td3liteTop::power() const {
   const double seconds = this->seconds(training_total_);
   json units, actions;  // watts by unit, and the actions of the window they are charged for
   double dynamic = 0;
-  for (size_t u = 0; u < units_.size(); ++u) {
-    const double pj = units_[u].unit->energy_pj(training_counts_[u], k);
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    const double pj = accounted_[u].unit->energy_pj(training_counts_[u], k);
     const double w = seconds > 0 ? pj * 1e-12 / seconds : 0.0;
-    units[units_[u].name] = w;
+    units[accounted_[u].name] = w;
     dynamic += w;
-    for (const auto& [name, count] : units_[u].unit->stats().actions()) {
-      actions[units_[u].name][name] =
+    for (const auto& [name, count] : accounted_[u].unit->stats().actions()) {
+      actions[accounted_[u].name][name] =
           training_counts_[u][static_cast<size_t>(modules::counter_named(name))];
     }
   }

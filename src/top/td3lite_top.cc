@@ -63,46 +63,22 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
       datapath_(datapath),
       clock_(config.hw.clock_mhz),
       tracer_(make_tracer(config, trace_path)),
-      array_("systolic_array", config.hw.array, clock_),
-      converter_("fp_bfp_converter", config.hw.converter, clock_),
-      loss_unit_("loss_unit", config.hw.loss_unit, clock_),
-      wuu_("wuu", config.hw.wuu, clock_),
-      noise_("lfsr_noise", config.hw.noise, clock_),
-      hbm_("hbm_replay_buffer", config.hw.hbm, clock_, config.td3.replay_capacity,
-           datapath.obs_dim(), datapath.act_dim(), datapath.replay()),
-      weight_buffer_("weight_buffer", config.hw.weight_buffer, clock_, tracer_.get(),
-                     modules::kTraceWeightBytes),
-      intermediate_buffer_("intermediate_buffer", config.hw.intermediate_buffer, clock_,
-                           tracer_.get(), modules::kTraceIntermediateBytes),
-      gradient_buffer_("gradient_buffer", config.hw.gradient_buffer, clock_, tracer_.get(),
-                       modules::kTraceGradientBytes),
       controller_("controller", datapath, clock_, tracer_.get(),
                   config.hw.array.split == modules::Split::heads, config.hw.flow,
                   config.hw.weight_update),
       pcie_("pcie_bridge", config.hw.pcie, tracer_.get(), modules::kTracePcieUnit,
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();
-  // The units' target sockets, in the order of modules::Unit.
-  modules::UnitTargetSocketBase* const targets[modules::kUnitCount] = {
-      &array_.socket,          &converter_.socket,
-      &loss_unit_.socket,      &wuu_.socket,
-      &noise_.socket,          &hbm_.socket,
-      &weight_buffer_.socket,  &intermediate_buffer_.socket,
-      &gradient_buffer_.socket};
-  for (int u = 0; u < modules::kUnitCount; ++u) controller_.units[u].bind(*targets[u]);
-  pcie_.socket.bind(controller_.host);
-
-  // Every unit that counts, by name, in the order of modules::Unit, then the bridge: what the
-  // report, the resources and the power are built from.
-  modules::Accounted* const accounted[modules::kUnitCount] = {
-      &array_,         &converter_,           &loss_unit_,      &wuu_, &noise_, &hbm_,
-      &weight_buffer_, &intermediate_buffer_, &gradient_buffer_};
   for (int u = 0; u < modules::kUnitCount; ++u) {
-    units_.push_back({modules::unit_name(static_cast<Unit>(u)), accounted[u]});
+    units_[u] = make_unit(static_cast<Unit>(u));
+    controller_.units[u].bind(units_[u]->socket);
+    accounted_.push_back({modules::unit_name(static_cast<Unit>(u)), units_[u].get()});
   }
-  units_.push_back({pcie_.basename(), &pcie_});
-  counts_at_mark_.resize(units_.size());
-  training_counts_.resize(units_.size());
+  pcie_.socket.bind(controller_.host);
+  accounted_.push_back({pcie_.basename(), &pcie_});
+  accounted_.push_back({controller_.basename(), &controller_});
+  counts_at_mark_.resize(accounted_.size());
+  training_counts_.resize(accounted_.size());
 
   // The weight buffer holds every network and the optimizer's state of the trained ones.
   const int states = config.td3.optimizer.kind == td3::OptimizerKind::adam ? 2 : 1;
@@ -112,13 +88,50 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
   for (int n = 0; n < td3::kNetCount; ++n) {
     const td3::Net net = static_cast<td3::Net>(n);
     const bool trained = net == td3::Net::actor || net == td3::Net::critic;
-    weight_buffer_.reserve(td3::net_name(net), params[n] * word * (trained ? 1 + states : 1));
+    unit<modules::BramBuffer>(Unit::weight_buffer)
+        .reserve(td3::net_name(net), params[n] * word * (trained ? 1 + states : 1));
   }
 
-  tlm_utils::tlm_quantumkeeper::set_global_quantum(clock_.time(config.hw.quantum_cycles));
-  qk_.reset();
   SC_HAS_PROCESS(Td3liteTop);
   SC_THREAD(host_thread);
+}
+
+std::unique_ptr<modules::UnitModule> Td3liteTop::make_unit(Unit u) {
+  const HwConfig& hw = config_.hw;
+  const char* const name = modules::unit_name(u);
+  auto buffer = [&](const modules::BramConfig& c, int trace_value) {
+    return std::make_unique<modules::BramBuffer>(name, c, clock_, tracer_.get(), trace_value);
+  };
+  switch (u) {
+    case Unit::systolic_array:
+      return std::make_unique<modules::SystolicArray>(name, hw.array, clock_);
+    case Unit::fp_bfp_converter:
+      return std::make_unique<modules::FpBfpConverter>(name, hw.converter, clock_);
+    case Unit::loss_unit:
+      return std::make_unique<modules::FpUnit>(name, hw.loss_unit, clock_);
+    case Unit::wuu:
+      return std::make_unique<modules::FpUnit>(name, hw.wuu, clock_);
+    case Unit::lfsr_noise:
+      return std::make_unique<modules::LfsrNoise>(name, hw.noise, clock_);
+    case Unit::hbm_replay_buffer:
+      return std::make_unique<modules::HbmReplayBuffer>(
+          name, hw.hbm, clock_, config_.td3.replay_capacity, datapath_.obs_dim(),
+          datapath_.act_dim(), datapath_.replay());
+    case Unit::weight_buffer:
+      return buffer(hw.weight_buffer, modules::kTraceWeightBytes);
+    case Unit::intermediate_buffer:
+      return buffer(hw.intermediate_buffer, modules::kTraceIntermediateBytes);
+    case Unit::gradient_buffer:
+      return buffer(hw.gradient_buffer, modules::kTraceGradientBytes);
+  }
+  throw std::logic_error("td3lite_top: a unit without a module");
+}
+
+size_t Td3liteTop::accounted_index(const std::string& name) const {
+  for (size_t i = 0; i < accounted_.size(); ++i) {
+    if (accounted_[i].name == name) return i;
+  }
+  throw std::logic_error("td3lite_top: no unit named " + name);
 }
 
 void Td3liteTop::run(const std::function<void()>& body) {
@@ -133,21 +146,27 @@ void Td3liteTop::host_thread() {
   } catch (...) {
     error_ = std::current_exception();
   }
-  qk_.sync();
+  wait(local_);  // the host's last offset
+  local_ = sc_core::SC_ZERO_TIME;
   body_end_ = sc_core::sc_time_stamp();
   wait(clock_.period());  // lets the tracer write what is due now
   sc_core::sc_stop();
 }
 
 void Td3liteTop::sync() {
-  // In the overlapped flow the host and the controller run side by side, so the host yields at
-  // every command: where the quantum's boundaries fall must not change which stage boundary of
-  // the training a decision is served at (nor, then, a resumed run's timeline).
-  if (qk_.need_sync() || controller_.flow() == modules::Flow::overlapped) qk_.sync();
+  // The host runs ahead of the kernel by local_ (loosely timed) and annotates it on its next
+  // transaction, whose target waits it out: in the sequential flow every request blocks, so that
+  // is all the synchronisation there is. In the overlapped flow the host and the controller run
+  // side by side, so the host yields at every command: the stage boundary a decision is served
+  // at then depends on the two processes' times only.
+  if (controller_.flow() == modules::Flow::overlapped) {
+    wait(local_);
+    local_ = sc_core::SC_ZERO_TIME;
+  }
 }
 
 sc_time Td3liteTop::host_now() const {
-  return sc_core::sc_time_stamp() + qk_.get_local_time();
+  return sc_core::sc_time_stamp() + local_;
 }
 
 void Td3liteTop::begin_iteration(int64_t step) {
@@ -159,12 +178,12 @@ void Td3liteTop::begin_iteration(int64_t step) {
 }
 
 std::vector<float> Td3liteTop::decide(const std::vector<float>& obs, bool random) {
-  sc_time local = qk_.get_local_time();
+  sc_time local = local_;
   pcie_.write(modules::Controller::kState, obs.data(), obs.size() * sizeof(float), local);
   std::vector<float> a(static_cast<size_t>(datapath_.act_dim()));
   pcie_.read(random ? modules::Controller::kRandom : modules::Controller::kAction, a.data(),
              a.size() * sizeof(float), local);
-  qk_.set(local);
+  local_ = local;
   sync();
   return a;
 }
@@ -175,7 +194,7 @@ void Td3liteTop::host_step(double measured_seconds) {
   const uint64_t ps = static_cast<uint64_t>(std::llround(seconds * 1e12));
   const sc_time start = host_now();
   host_ps_ += ps;
-  qk_.inc(sc_time::from_value(ps));
+  local_ += sc_time::from_value(ps);
   if (tracer_) {
     tracer_->busy(modules::kTraceHostUnit, start, start + sc_time::from_value(ps));
     tracer_->value(modules::kTracePhase, start, td3::kPhaseCount + 1);
@@ -187,18 +206,18 @@ void Td3liteTop::host_step(double measured_seconds) {
 void Td3liteTop::store(const std::vector<float>& s, const std::vector<float>& a, float r,
                        const std::vector<float>& s2, bool terminated) {
   const std::vector<float> t = td3::pack_transition(s, a, r, s2, terminated);
-  sc_time local = qk_.get_local_time();
+  sc_time local = local_;
   pcie_.write(modules::Controller::kTransition, t.data(), t.size() * sizeof(float), local);
-  qk_.set(local);
+  local_ = local;
   posted_ = true;
   sync();
 }
 
 void Td3liteTop::train() {
   const uint32_t go = 1;
-  sc_time local = qk_.get_local_time();
+  sc_time local = local_;
   pcie_.write(modules::Controller::kTrain, &go, sizeof go, local);
-  qk_.set(local);
+  local_ = local;
   trained_ = true;
   posted_ = true;
   sync();
@@ -220,8 +239,8 @@ IterationTime Td3liteTop::since_mark() {
 }
 
 void Td3liteTop::add_actions_since_mark(bool training) {
-  for (size_t u = 0; u < units_.size(); ++u) {
-    const modules::Counts& now = units_[u].unit->stats().counts();
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    const modules::Counts& now = accounted_[u].unit->stats().counts();
     if (training) {
       for (int c = 0; c < modules::kCounterCount; ++c) {
         training_counts_[u][c] += now[c] - counts_at_mark_[u][c];
@@ -251,9 +270,9 @@ void Td3liteTop::fence() {
   if (controller_.flow() == modules::Flow::overlapped && posted_) {
     posted_ = false;
     uint32_t status = 0;
-    sc_time local = qk_.get_local_time();
+    sc_time local = local_;
     pcie_.read(modules::Controller::kFence, &status, sizeof status, local);
-    qk_.set(local);
+    local_ = local;
     sync();
   }
   const IterationTime t = since_mark();
@@ -282,14 +301,14 @@ json Td3liteTop::save() const {
   j["all_iterations"] = all_iterations_;
   j["host_ps"] = host_ps_;
   j["pcie_ps"] = pcie_.link_ps();
-  for (size_t u = 0; u < units_.size(); ++u) {
-    const modules::UnitStats& stats = units_[u].unit->stats();
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    const modules::UnitStats& stats = accounted_[u].unit->stats();
     std::map<std::string, uint64_t> actions = stats.actions(), training;
     for (const auto& [name, count] : actions) {
       training[name] = training_counts_[u][static_cast<size_t>(modules::counter_named(name))];
     }
-    j["units"][units_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", actions}};
-    j["training_actions"][units_[u].name] = training;
+    j["units"][accounted_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", actions}};
+    j["training_actions"][accounted_[u].name] = training;
   }
   return j;
 }
@@ -315,14 +334,23 @@ void Td3liteTop::restore(const json& j) {
   host_ps_ = j.at("host_ps");
   pcie_.restore_link_ps(j.at("pcie_ps"));
   using Named = std::map<std::string, uint64_t>;
-  for (size_t u = 0; u < units_.size(); ++u) {
-    const json& saved = j.at("units").at(units_[u].name);
-    units_[u].unit->stats().restore(saved.at("busy"), saved.at("actions").get<Named>());
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    const bool controller = accounted_[u].unit == &controller_;
+    if (controller && !j.at("units").contains(accounted_[u].name)) {
+      // Checkpoints from before the controller was accounted: its busy cycles are its stages'.
+      uint64_t busy = 0;
+      for (uint64_t c : controller_.stage_cycles()) busy += c;
+      controller_.stats().restore(busy, {});
+      continue;
+    }
+    const json& saved = j.at("units").at(accounted_[u].name);
+    accounted_[u].unit->stats().restore(saved.at("busy"), saved.at("actions").get<Named>());
     // Checkpoints from before power was windowed have no training counts: they start from zero.
     const json& training = j.value("training_actions", json::object());
     modules::UnitStats counted;
-    counted.restore(
-        0, training.contains(units_[u].name) ? training.at(units_[u].name).get<Named>() : Named{});
+    counted.restore(0, training.contains(accounted_[u].name)
+                           ? training.at(accounted_[u].name).get<Named>()
+                           : Named{});
     training_counts_[u] = counted.counts();
   }
   since_mark();  // the next iteration counts from the restored counters

@@ -12,8 +12,8 @@
 //
 // Two processes run: the host's SC_THREAD (run()), whose loop (env_bridge/host_loop.h) steps
 // MuJoCo and calls decide / store / train through this top's AgentPort, each a PCIe
-// transaction, and the controller's SC_THREAD, which serves them. The host owns a TLM quantum
-// keeper and charges its own step time. Each full iteration's time is measured on the kernel's
+// transaction, and the controller's SC_THREAD, which serves them. The host runs ahead of the
+// kernel by its own step time and annotates that offset on its next transaction (sync()). Each full iteration's time is measured on the kernel's
 // clock (elapsed) and split into busy time by phase (host, PCIe and the controller's stages): in
 // the sequential flow the phases follow one another and sum to the elapsed time; in the
 // overlapped flow they overlap, and FIPS comes from the elapsed time.
@@ -28,7 +28,6 @@
 #include <systemc>
 #include <vector>
 
-#include <tlm_utils/tlm_quantumkeeper.h>  // needs <systemc> first
 
 #include "config/config.h"
 #include "env_bridge/host_loop.h"
@@ -127,16 +126,17 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   td3::Datapath& datapath_;
   modules::ClockDomain clock_;
   std::unique_ptr<modules::Tracer> tracer_;
-  modules::SystolicArray array_;
-  modules::FpBfpConverter converter_;
-  modules::FpUnit loss_unit_, wuu_;
-  modules::LfsrNoise noise_;
-  modules::HbmReplayBuffer hbm_;
-  modules::BramBuffer weight_buffer_, intermediate_buffer_, gradient_buffer_;
   modules::Controller controller_;
+  // The units, by modules::Unit (units.h), each built from the config by make_unit.
+  std::array<std::unique_ptr<modules::UnitModule>, modules::kUnitCount> units_;
+  std::unique_ptr<modules::UnitModule> make_unit(modules::Unit u);
+  template <class U>
+  U& unit(modules::Unit u) const {
+    return static_cast<U&>(*units_[static_cast<size_t>(modules::index(u))]);
+  }
   env::PcieBridge pcie_;
 
-  tlm_utils::tlm_quantumkeeper qk_;
+  sc_core::sc_time local_;  // how far the host's thread is ahead of the kernel
   std::function<void()> body_;
   std::exception_ptr error_;
   sc_core::sc_time body_end_;  // the kernel's time when the host's loop ended
@@ -152,13 +152,15 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   sc_core::sc_time time_at_mark_;
   bool trained_ = false, last_trained_ = false;
   bool posted_ = false;  // a store or train was posted since the last fence
-  // Every unit that counts (modules::Unit's order, then the PCIe bridge): the one list that the
-  // report, the resources, the power and checkpoints are built from.
+  // Everything that counts, by name: the units (modules::Unit's order), the PCIe bridge and the
+  // controller; the one list that the report, the resources, the power and checkpoints are built
+  // from.
   struct Entry {
     std::string name;
     modules::Accounted* unit;
   };
-  std::vector<Entry> units_;
+  std::vector<Entry> accounted_;
+  size_t accounted_index(const std::string& name) const;
   // Each unit's counts at the mark, and summed over the training iterations (the window of FIPS
   // and power; the random start steps are not in it).
   std::vector<modules::Counts> counts_at_mark_, training_counts_;

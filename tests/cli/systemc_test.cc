@@ -322,7 +322,8 @@ TEST(SystemC, EveryEnergyTermChargesTheActionsOfItsUnit) {
         {"lfsr_noise", (n("lfsr_noise", "uniforms") + 2 * n("lfsr_noise", "indices") +
                         12 * n("lfsr_noise", "normals")) *
                            41},
-        {"pcie_bridge", n("pcie_bridge", "bytes") * 37}};
+        {"pcie_bridge", n("pcie_bridge", "bytes") * 37},
+        {"controller", 0.0}};  // accounted, with no energy of its own (in the static power)
     for (const char* buffer : {"weight_buffer", "intermediate_buffer", "gradient_buffer"}) {
       expected[buffer] = n(buffer, "bytes_read") * 23 + n(buffer, "bytes_written") * 29;
     }

@@ -98,7 +98,7 @@ struct Bench {
                    weight_update),
         host((name + "_host").c_str()) {
     for (int u = 0; u < kUnitCount; ++u) {
-      if (static_cast<Unit>(u) == Unit::hbm) {
+      if (static_cast<Unit>(u) == Unit::hbm_replay_buffer) {
         stubs.push_back(nullptr);
         controller.units[u].bind(hbm.socket);
         continue;
