@@ -2,7 +2,7 @@
 # The SystemC model's cost over the golden agent: wall-clock seconds per full iteration of
 #   td3sim run --model functional   and   td3sim run --model systemc
 # on the same config (default: the paper's, Hopper, TD3lite = bfp12_ts1, batch 256), with tracing
-# off, evaluations and checkpoints out of the way. Target: systemc / functional <= 1.10.
+# off, evaluations and checkpoints out of the way. Target: systemc / functional <= 1.05 (issue 26).
 # Also times `td3sim estimate -n 100` on the paper's config (target: seconds).
 # Builds nothing: expects build/release/src/cli/td3sim (cmake --build --preset release).
 #   bench/compare_models.sh               # ROUNDS=3 STEPS=1500 START=500 ENV=hopper VARIANT=bfp12_ts1
@@ -53,7 +53,7 @@ printf "  functional  %8.3f s  %8.3f ms per step\n" "$best_functional" \
   "$(ratio "$best_functional" "$iterations" | awk '{ print $1 * 1000 }')"
 printf "  systemc     %8.3f s  %8.3f ms per step\n" "$best_systemc" \
   "$(ratio "$best_systemc" "$iterations" | awk '{ print $1 * 1000 }')"
-printf "  systemc / functional = %.3f   (target <= 1.10)\n" \
+printf "  systemc / functional = %.3f   (target <= 1.05)\n" \
   "$(ratio "$best_systemc" "$best_functional")"
 e=$(seconds "$td3sim" estimate --env "$env_name" --variant "$variant" -n 100)
 printf "td3sim estimate -n 100 (%s %s): %.2f s\n" "$env_name" "$variant" "$e"

@@ -1,5 +1,5 @@
 # The plain C++ cores of the modules (no SystemC): the array's timing and sizing, the counters.
-add_library(td3sim_core systolic_array_core.cc unit.cc)
+add_library(td3sim_core systolic_array_core.cc timeline.cc unit.cc)
 target_include_directories(td3sim_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(td3sim_core PUBLIC td3sim_numerics td3sim_td3 PRIVATE td3sim_options)
 

@@ -34,24 +34,6 @@ namespace {
 
 constexpr int64_t kWord = sizeof(float);
 
-enum OpCode : uint64_t { kNone, kForward, kBackward, kGradient, kLoss, kUpdate, kNoise, kSample };
-
-bool is_bfp(const numerics::NumberFormat& f) {
-  return f.kind != numerics::Kind::fp32;
-}
-
-OccupancyExtension filling(int64_t bytes) {
-  OccupancyExtension o;
-  o.fill = bytes;
-  return o;
-}
-
-OccupancyExtension draining() {
-  OccupancyExtension o;
-  o.drain = true;
-  return o;
-}
-
 }  // namespace
 
 Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
@@ -61,9 +43,8 @@ Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
       datapath_(datapath),
       clock_(clock),
       tracer_(tracer),
-      parallel_heads_(parallel_heads),
       flow_(flow),
-      weight_update_(weight_update) {
+      timeline_(*this, datapath.config().optimizer, parallel_heads, weight_update) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(static_cast<size_t>(datapath.obs_dim()));
   SC_HAS_PROCESS(Controller);
@@ -73,6 +54,8 @@ Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
 sc_time Controller::now() const {
   return sc_core::sc_time_stamp() + clock_.time(local_);
 }
+
+// ---- the units, as the timeline's port: one transaction each --------------------------------
 
 uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
   const uint64_t start = local_ + offset;  // the unit sees the request's time as its delay
@@ -95,20 +78,62 @@ uint64_t Controller::send(Unit u, uint64_t offset) {
   return cycles;
 }
 
-uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes, uint64_t offset,
-                            const OccupancyExtension& occupancy) {
-  const bool occupies = occupancy.fill != 0 || occupancy.release != 0 || occupancy.drain;
-  if (bytes <= 0 && !occupies) return 0;
+uint64_t Controller::gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) {
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::gemm;
+  op.gemm = g;
+  const uint64_t cycles = send(Unit::systolic_array, offset);
+  traffic = op.traffic;
+  return cycles;
+}
+
+uint64_t Controller::convert(int64_t elements, uint64_t offset) {
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::convert;
+  op.elements = elements;
+  return send(Unit::fp_bfp_converter, offset);
+}
+
+uint64_t Controller::fp(Unit unit, const td3::FpOp& f, uint64_t offset) {
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::fp;
+  op.fp = f;
+  return send(unit, offset);
+}
+
+uint64_t Controller::noise(const td3::NoiseOp& n) {
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::noise;
+  op.noise = n;
+  return send(Unit::lfsr_noise);
+}
+
+uint64_t Controller::sample(const td3::SampleOp& s) {
+  if (tracer_) tracer_->value(kTraceHbmBytes, now(), s.transitions * s.bytes_per_transition);
+  OpExtension& op = op_.ext();
+  op.kind = OpExtension::Kind::sample;
+  op.sample = s;
+  const uint64_t cycles = send(Unit::hbm_replay_buffer);
+  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
+  return cycles;
+}
+
+uint64_t Controller::memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
+                            const Occupancy& occupancy) {
+  if (bytes <= 0 && !occupancy.any()) return 0;
   tlm::tlm_generic_payload& p = memory_payload_;
-  p.set_command(bytes > 0 ? command : tlm::TLM_IGNORE_COMMAND);
+  p.set_command(bytes <= 0 ? tlm::TLM_IGNORE_COMMAND
+                           : (write ? tlm::TLM_WRITE_COMMAND : tlm::TLM_READ_COMMAND));
   p.set_address(0);
   p.set_data_ptr(nullptr);  // the data are the agent's matrices (unit_protocol.h)
   p.set_data_length(static_cast<unsigned int>(std::max<int64_t>(bytes, 0)));
   p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  *occupancy_ = occupancy;
-  if (occupies) p.set_extension(occupancy_.get());
+  occupancy_->fill = occupancy.fill;
+  occupancy_->release = occupancy.release;
+  occupancy_->drain = occupancy.drain;
+  if (occupancy.any()) p.set_extension(occupancy_.get());
   const uint64_t cycles = transport(buffer, p, offset);
-  if (occupies) p.clear_extension(occupancy_.get());
+  if (occupancy.any()) p.clear_extension(occupancy_.get());
   if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
     throw std::runtime_error(std::string("controller: ") + unit_name(buffer) +
                              " refused an access");
@@ -116,42 +141,28 @@ uint64_t Controller::memory(Unit buffer, tlm::tlm_command command, int64_t bytes
   return cycles;
 }
 
-void Controller::occupy(Unit buffer, const OccupancyExtension& change) {
-  memory(buffer, tlm::TLM_IGNORE_COMMAND, 0, 0, change);
+void Controller::op_begins(OpCode code, uint64_t offset) {
+  if (tracer_) tracer_->value(kTraceOp, now() + clock_.time(offset), code);
 }
 
-void Controller::advance(uint64_t cycles) {
+void Controller::advanced(uint64_t cycles, int stage) {
   local_ += cycles;
-  cycle_ += cycles;
-  if (current_stage_ >= 0) {
-    stage_cycles_[current_stage_] += cycles;
-    stats_.busy(cycles);
-  }
+  if (stage >= 0) stats_.busy(cycles);
   if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
-void Controller::join_heads() {
-  issue_update(1);  // the heads' streams end here
-  issue_update(2);
-  const uint64_t slower = std::max(head_cycles_[0], head_cycles_[1]);
-  head_cycles_ = {0, 0};
-  if (slower > 0) advance(slower);
-}
+// ---- stages and programs ----------------------------------------------------------------------
 
-void Controller::flush_updates() {
-  join_heads();
-  issue_update(0);
+void Controller::begin_stage(Stage s) {
+  timeline_.begin_stage(s);
+  if (tracer_) {
+    tracer_->value(kTracePhase, now(), static_cast<uint64_t>(td3::phase_of(s)) + 1);
+    tracer_->value(kTraceStage, now(), static_cast<uint64_t>(s) + 1);
+  }
 }
 
 void Controller::close_stage() {
-  flush_updates();
-  if (current_stage_ >= 0) {  // what td3's buffer plan says is dead now
-    OccupancyExtension dead;
-    dead.release = dying_[current_stage_];
-    dying_[current_stage_] = 0;
-    occupy(Unit::intermediate_buffer, dead);
-  }
-  current_stage_ = -1;
+  timeline_.close_stage();
   if (tracer_) {
     tracer_->value(kTracePhase, now(), 0);
     tracer_->value(kTraceStage, now(), 0);
@@ -165,196 +176,21 @@ void Controller::sync() {
   wait(ahead);
 }
 
-void Controller::stage(Stage s) {
-  close_stage();
-  if (training_ && !serving_decision_) serve_decision_before(s);
-  begin_stage(s);
-}
-
-void Controller::begin_stage(Stage s) {
-  current_stage_ = static_cast<int>(s);
-  if (tracer_) {
-    tracer_->value(kTracePhase, now(), static_cast<uint64_t>(td3::phase_of(s)) + 1);
-    tracer_->value(kTraceStage, now(), static_cast<uint64_t>(s) + 1);
-  }
-}
-
 void Controller::run(const td3::Program& program) {
   struct Issue {
     Controller& c;
-    void operator()(Stage s) const { c.stage(s); }
-    void operator()(const td3::GemmOp& g) const { c.gemm(g); }
-    void operator()(const td3::LossOp& l) const { c.loss(l.fp); }
-    void operator()(const td3::UpdateOp& u) const { c.update(u.fp); }
-    void operator()(const td3::NoiseOp& n) const { c.noise(n); }
-    void operator()(const td3::SampleOp& s) const { c.sample(s); }
+    void operator()(Stage s) const {
+      c.close_stage();
+      if (c.training_ && !c.serving_decision_) c.serve_decision_before(s);
+      c.begin_stage(s);
+    }
+    void operator()(const td3::GemmOp& g) const { c.timeline_.gemm(g); }
+    void operator()(const td3::LossOp& l) const { c.timeline_.loss(l.fp); }
+    void operator()(const td3::UpdateOp& u) const { c.timeline_.update(u.fp); }
+    void operator()(const td3::NoiseOp& n) const { c.timeline_.noise(n); }
+    void operator()(const td3::SampleOp& s) const { c.timeline_.sample(s); }
   };
   for (const td3::Op& op : program) std::visit(Issue{*this}, op);
-}
-
-void Controller::gemm(const td3::GemmOp& g) {
-  const bool beside = parallel_heads_ && g.head >= 0;  // runs beside the other head
-  const int stream = beside ? g.head + 1 : 0;
-  // The delta below the stream's open layer reads that layer's weights: the WUU waits for it.
-  OpenUpdate& open = open_updates_[stream];
-  const bool reads_open = open.open && g.kind == td3::GemmKind::backward && g.net == open.net &&
-                          g.k == open.cols && g.n == open.rows;
-  if (!reads_open) issue_update(stream);
-  if (beside) {
-    issue_update(0);  // the heads fork: the stream before them moves on
-  } else {
-    join_heads();
-  }
-  const uint64_t at = beside ? head_cycles_[g.head] : 0;  // the op's start within the request
-  if (tracer_) {
-    tracer_->value(kTraceOp, now() + clock_.time(at), kForward + static_cast<uint64_t>(g.kind));
-  }
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::convert;
-  const bool bfp_a = is_bfp(g.format.left);
-  const bool bfp_b = is_bfp(g.format.right);
-  op.elements = (bfp_a ? g.m * g.k : 0) + (bfp_b ? g.k * g.n : 0);
-  const uint64_t convert = op.elements > 0 ? send(Unit::fp_bfp_converter, at) : 0;
-
-  op.kind = OpExtension::Kind::gemm;
-  op.gemm = g;
-  const uint64_t compute_cycles = send(Unit::systolic_array, at);
-
-  // Operands: A streams from the intermediate buffer, once per weight tile (the array's
-  // traffic); B is the stationary weight matrix (FW, BP) or, for a weight gradient, the deltas,
-  // also intermediate. C: intermediate or gradient, with the partial blocks that the tiles split
-  // leaves written there and read back to be added.
-  const bool grad = g.kind == td3::GemmKind::gradient;
-  const int64_t a_bytes = op.traffic.a_words * kWord, b_bytes = g.k * g.n * kWord,
-                c_bytes = g.m * g.n * kWord, partial_bytes = op.traffic.partial_words * kWord;
-  const Unit result = grad ? Unit::gradient_buffer : Unit::intermediate_buffer;
-  uint64_t slowest = std::max(convert, compute_cycles);
-  if (grad) {
-    const uint64_t read =
-        memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes + b_bytes, at);
-    const uint64_t written =
-        memory(result, tlm::TLM_WRITE_COMMAND, c_bytes + partial_bytes, at, filling(c_bytes));
-    slowest =
-        std::max({slowest, read,
-                  written + memory(result, tlm::TLM_READ_COMMAND, partial_bytes, at + written)});
-  } else {
-    const uint64_t read = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, a_bytes, at);
-    const uint64_t written = memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
-                                    c_bytes + partial_bytes, at + read, filling(c_bytes));
-    const uint64_t added = memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, partial_bytes,
-                                  at + read + written);
-    slowest = std::max({slowest, read + written + added,
-                        memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, b_bytes, at)});
-    if (const auto dies = td3::results_die_after(static_cast<Stage>(current_stage_))) {
-      dying_[static_cast<int>(*dies)] += c_bytes;
-    }
-  }
-  if (beside) {
-    head_cycles_[g.head] += slowest;
-  } else {
-    advance(slowest);
-  }
-  const uint64_t end = cycle_ + (beside ? head_cycles_[g.head] : 0);
-  if (reads_open) {
-    open.ready = end;
-    issue_update(stream);
-  }
-  if (grad && weight_update_ == WeightUpdate::layerwise) open = {true, g.net, g.m, g.n, end};
-}
-
-void Controller::issue_update(int stream) {
-  OpenUpdate& u = open_updates_[stream];
-  if (!u.open) return;
-  u.open = false;
-  const int64_t params = u.rows * u.cols + u.cols;  // the layer's weights and biases it trains
-  const uint64_t start = std::max(u.ready, wuu_free_);
-  if (start < cycle_) throw std::logic_error("controller: a layer reached the WUU late");
-  const uint64_t offset = start - cycle_;
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::fp;
-  op.fp = td3::optimizer_op(datapath_.config().optimizer, u.net, params);
-  const uint64_t unit = send(Unit::wuu, offset);
-  wuu_free_ = start + std::max(unit, update_traffic(op.fp, offset));
-  issued_[static_cast<int>(u.net)] += params;
-}
-
-uint64_t Controller::update_traffic(const td3::FpOp& f, uint64_t offset) {
-  // The gradients come from the gradient buffer (and are dead after the step); everything else
-  // (θ, optimizer state, target weights) lives in the weight buffer.
-  const int64_t weight_words = f.words_read - f.gradient_words;
-  const uint64_t grads = memory(Unit::gradient_buffer, tlm::TLM_READ_COMMAND,
-                                f.elements * f.gradient_words * kWord, offset);
-  const uint64_t weight_reads =
-      memory(Unit::weight_buffer, tlm::TLM_READ_COMMAND, f.elements * weight_words * kWord, offset);
-  const uint64_t weights =
-      weight_reads + memory(Unit::weight_buffer, tlm::TLM_WRITE_COMMAND,
-                            f.elements * f.words_written * kWord, offset + weight_reads);
-  return std::max(grads, weights);
-}
-
-void Controller::loss(const td3::FpOp& f) {
-  flush_updates();
-  if (tracer_) tracer_->value(kTraceOp, now(), kLoss);
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::fp;
-  op.fp = f;
-  const uint64_t unit = send(Unit::loss_unit);
-  const uint64_t read =
-      memory(Unit::intermediate_buffer, tlm::TLM_READ_COMMAND, f.elements * f.words_read * kWord);
-  const uint64_t mem = read + memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND,
-                                     f.elements * f.words_written * kWord, read);
-  advance(std::max(unit, mem));
-}
-
-void Controller::update(const td3::FpOp& f) {
-  flush_updates();  // the last open layer goes to the WUU
-  if (tracer_) tracer_->value(kTraceOp, now(), kUpdate);
-  const bool optimizer = f.gradient_words > 0;
-  int64_t& issued = issued_[static_cast<int>(f.net)];
-  if (optimizer && issued > 0) {  // layerwise: the WUU has had this net's layers during BP
-    if (issued != f.elements) {
-      throw std::logic_error("controller: the layers given to the WUU during BP hold " +
-                             std::to_string(issued) + " parameters, the update " +
-                             std::to_string(f.elements));
-    }
-    issued = 0;
-    occupy(Unit::gradient_buffer, draining());
-    advance(wuu_free_ > cycle_ ? wuu_free_ - cycle_ : 0);  // what is left of the WUU's work
-    return;
-  }
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::fp;
-  op.fp = f;
-  const uint64_t unit = send(Unit::wuu);
-  const uint64_t traffic = update_traffic(f, 0);
-  if (optimizer) occupy(Unit::gradient_buffer, draining());
-  advance(std::max(unit, traffic));
-}
-
-void Controller::noise(const td3::NoiseOp& n) {
-  flush_updates();
-  if (tracer_) tracer_->value(kTraceOp, now(), kNoise);
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::noise;
-  op.noise = n;
-  advance(send(Unit::lfsr_noise));
-}
-
-void Controller::sample(const td3::SampleOp& s) {
-  flush_updates();
-  if (tracer_) {
-    tracer_->value(kTraceOp, now(), kSample);
-    tracer_->value(kTraceHbmBytes, now(), s.transitions * s.bytes_per_transition);
-  }
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::sample;
-  op.sample = s;
-  const uint64_t hbm_cycles = send(Unit::hbm_replay_buffer);
-  const int64_t bytes = s.transitions * s.bytes_per_transition;
-  const uint64_t write =
-      memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, bytes, 0, filling(bytes));
-  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(hbm_cycles), 0);
-  advance(std::max(hbm_cycles, write));
 }
 
 // ---- the host's side ----------------------------------------------------------------------
@@ -459,8 +295,7 @@ void Controller::execute(Command& c) {
 void Controller::decide(Command& c, bool within_training) {
   const size_t obs_bytes = c.data.size() * sizeof(float);
   begin_stage(Stage::decision);
-  advance(
-      memory(Unit::intermediate_buffer, tlm::TLM_WRITE_COMMAND, static_cast<int64_t>(obs_bytes)));
+  timeline_.advance(memory(Unit::intermediate_buffer, true, static_cast<int64_t>(obs_bytes), 0));
   close_stage();
   serving_decision_ = true;
   std::vector<float> a;
@@ -468,8 +303,7 @@ void Controller::decide(Command& c, bool within_training) {
   close_stage();
   serving_decision_ = false;
   if (!within_training) {
-    occupy(Unit::intermediate_buffer, draining());
-    dying_ = {};
+    timeline_.drain();
   }
   std::memcpy(c.reply, a.data(), a.size() * sizeof(float));
 }
@@ -489,7 +323,7 @@ void Controller::store(const Command& c) {
     throw std::runtime_error("controller: the HBM replay buffer refused a transition");
   }
   if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
-  advance(cycles);
+  timeline_.advance(cycles);
   close_stage();
 }
 
@@ -499,9 +333,8 @@ void Controller::train() {
   run(datapath_.train());
   close_stage();
   training_ = false;
-  occupy(Unit::intermediate_buffer, draining());
-  dying_ = {};
-  advance(0);
+  timeline_.drain();
+  timeline_.advance(0);
 }
 
 void Controller::serve_decision_before(Stage next) {
