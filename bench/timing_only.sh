@@ -18,15 +18,15 @@ designs=("" "--hw literal" "--hw u50/td3_ori --variant td3_ori" "--hw u50/ts1 --
 robots=(hopper half_cheetah walker2d ant)
 
 cpu_seconds() {  # user + system CPU seconds of one sweep over designs × robots with flags "$@"
-  local before after
-  before=$(awk '{ print $14 + $15 + $16 + $17 }' /proc/$$/stat)
+  local before after self=$BASHPID  # this subshell, which waits for the estimates
+  before=$(awk '{ print $14 + $15 + $16 + $17 }' "/proc/$self/stat")
   for d in "${designs[@]}"; do
     for r in "${robots[@]}"; do
       # shellcheck disable=SC2086
       "$td3sim" --log-level error estimate --env "$r" $d -n "$iterations" --json "$@" >/dev/null
     done
   done
-  after=$(awk '{ print $14 + $15 + $16 + $17 }' /proc/$$/stat)
+  after=$(awk '{ print $14 + $15 + $16 + $17 }' "/proc/$self/stat")
   awk -v a="$before" -v b="$after" -v hz="$(getconf CLK_TCK)" 'BEGIN { print (b - a) / hz }'
 }
 

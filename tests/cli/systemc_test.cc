@@ -433,6 +433,22 @@ TEST(SystemC, LearnsExactlyWhatTheGoldenAgentLearns) {
   EXPECT_EQ(cycles.rows.size(), 2100u);
 }
 
+// The overlapped flow serves a decision inside a training iteration, but the agent computes each
+// command whole when the controller takes it, so even stochastic rounding, whose one stream every
+// GEMM draws from, sees the golden agent's order.
+TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheGoldenAgentLearnsWithStochasticRounding) {
+  const fs::path golden = fresh("golden_stochastic"), model = fresh("overlapped_stochastic");
+  const std::string stochastic =
+      " --set td3.numerics.forward.rounding=stochastic --set "
+      "td3.numerics.gradient.rounding=stochastic";
+  int code = 0;
+  capture(tiny_run(golden, "functional") + stochastic, &code);
+  ASSERT_EQ(code, 0);
+  capture(tiny_run(model, "systemc") + stochastic + " --set hw.flow=overlapped", &code);
+  ASSERT_EQ(code, 0);
+  testing_support::expect_same_results(golden, model, /*same_model=*/false);
+}
+
 // ---- the controller's flows -------------------------------------------------------------------
 
 // A tiny run in the overlapped flow, its cycles.csv read back. policy_delay 10^6: no iteration
