@@ -5,8 +5,8 @@
 // deviation over seeds of the learning performance (summary.json: the max over evaluations of
 // the mean return) and the % change against TD3-ori of the same source. Works on partial
 // results: missing cells are "–", and every run counted is listed in the CSV. Below the table,
-// its statistics (experiments/statistics.h): per cell the learning and final performance (the mean of
-// the last 5 evaluations) with 95% bootstrap intervals over seeds, the change against TD3-ori
+// its statistics (experiments/statistics.h): per cell the learning and final performance (the mean
+// of the last 5 evaluations) with 95% bootstrap intervals over seeds, the change against TD3-ori
 // with its interval, and the verdict on the paper's change (agrees, contradicts, inconclusive),
 // and beside them the same change with the seeds paired (a secondary analysis); per variant the
 // same for the change averaged over robots. Runs are taken in seed order, so the intervals do

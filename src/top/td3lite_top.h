@@ -13,10 +13,11 @@
 // Two processes run: the host's SC_THREAD (run()), whose loop (env_bridge/host_loop.h) steps
 // MuJoCo and calls decide / store / train through this top's AgentPort, each a PCIe
 // transaction, and the controller's SC_THREAD, which serves them. The host runs ahead of the
-// kernel by its own step time and annotates that offset on its next transaction (sync()). Each full iteration's time is measured on the kernel's
-// clock (elapsed) and split into busy time by phase (host, PCIe and the controller's stages): in
-// the sequential flow the phases follow one another and sum to the elapsed time; in the
-// overlapped flow they overlap, and FIPS comes from the elapsed time.
+// kernel by its own step time and annotates that offset on its next transaction (sync()).
+// Each full iteration's time is measured on the kernel's clock (elapsed) and split into busy
+// time by phase (host, PCIe and the controller's stages): in the sequential flow the phases
+// follow one another and sum to the elapsed time; in the overlapped flow they overlap, and FIPS
+// comes from the elapsed time.
 
 #include <array>
 #include <cstdint>
@@ -27,7 +28,6 @@
 #include <string>
 #include <systemc>
 #include <vector>
-
 
 #include "config/config.h"
 #include "env_bridge/host_loop.h"

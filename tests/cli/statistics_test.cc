@@ -1,5 +1,6 @@
-// The learning tables' statistics (experiments/statistics.h) against closed forms: the bootstrap interval
-// of a mean beside the t interval, changes of well-separated and overlapping arms, verdicts.
+// The learning tables' statistics (experiments/statistics.h) against closed forms: the bootstrap
+// interval of a mean beside the t interval, changes of well-separated and overlapping arms,
+// verdicts.
 #include "experiments/statistics.h"
 
 #include <gtest/gtest.h>

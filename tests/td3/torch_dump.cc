@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "td3/agent.h"
 #include "io/npy.h"
+#include "td3/agent.h"
 
 namespace {
 
