@@ -196,6 +196,9 @@ class Reader {
 
   // A key the section may hold without a field here.
   void allow(const std::string& key) { known_.push_back(key); }
+  // A key that no longer means anything: a file or a run directory written when it did still
+  // loads, and the key is dropped (Writer writes nothing for it).
+  void retired(const std::string& key) { known_.push_back(key); }
 
   // Every key in the section must be one the struct knows.
   void finish() const {
@@ -400,6 +403,7 @@ class Reader {
 class Writer {
  public:
   explicit Writer(YAML::Emitter& out) : out_(out) {}
+  void retired(const std::string&) {}
 
   template <class T, class... Checks>
   void field(const char* key, const T& value, const Checks&...) {

@@ -219,6 +219,9 @@ void visit(V& v, HwConfig& c) {
   v.section("host", c.host);
   v.field("flow", c.flow);
   v.field("weight_update", c.weight_update);
+  // The host's TLM quantum, until issue 26: it changed no cycle and no result at any value, and
+  // went with the quantum keeper; configs and run directories that set it still load.
+  v.retired("quantum_cycles");
   v.table("resources", c.resources);
   v.table("energy", c.energy);
   v.table("device", c.device);

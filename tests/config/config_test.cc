@@ -74,6 +74,18 @@ TEST_F(ConfigTest, ShippedDefaultLoadsAndIsFullyResolved) {
   EXPECT_EQ(c.seed, 0u);
 }
 
+// hw.quantum_cycles is retired: a config or a run directory's config.yaml that sets it still
+// loads, and the written config no longer holds it.
+TEST_F(ConfigTest, ARetiredKeyStillLoadsAndIsNotWritten) {
+  const Config c = load_config(default_config_path(),
+                               {{"hw.quantum_cycles", "100000", "--set hw.quantum_cycles=100000"}});
+  EXPECT_EQ(to_yaml(c).find("quantum_cycles"), std::string::npos);
+  EXPECT_EQ(to_yaml(load_config(write("run.yaml", to_yaml(c)))), to_yaml(c));
+  EXPECT_NE(error_of(default_config_path(), {{"hw.quantum_cycle", "1", "--set hw.quantum_cycle=1"}})
+                .find("unknown key"),
+            std::string::npos);
+}
+
 TEST_F(ConfigTest, EveryShippedEnvConfigLoads) {
   for (const std::string& name : env::env_names()) {
     const Config c =
