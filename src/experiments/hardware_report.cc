@@ -33,9 +33,13 @@ namespace {
 nlohmann::json estimate_design(const std::string& binary, const std::string& design,
                                const std::string& variant, int iterations) {
   spdlog::info("report: estimating {} ({})", design, variant);
+  // TD3-ori's estimate also measures this machine's CPU baseline (the table's "this CPU"); the
+  // others need only the model's numbers, which the timing-only mode gives exactly.
+  const std::string mode = design == "td3_ori" ? "" : " --timing-only";
   return estimate_in_child(binary,
                            "--env hopper -n " + std::to_string(iterations) + " --hw " +
-                               shell_quote("u50/" + design) + " --variant " + shell_quote(variant),
+                               shell_quote("u50/" + design) + " --variant " + shell_quote(variant) +
+                               mode,
                            "report: estimate of u50/" + design);
 }
 
