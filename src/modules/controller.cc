@@ -128,9 +128,7 @@ uint64_t Controller::memory(Unit buffer, bool write, int64_t bytes, uint64_t off
   p.set_data_ptr(nullptr);  // the data are the agent's matrices (unit_protocol.h)
   p.set_data_length(static_cast<unsigned int>(std::max<int64_t>(bytes, 0)));
   p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  occupancy_->fill = occupancy.fill;
-  occupancy_->release = occupancy.release;
-  occupancy_->drain = occupancy.drain;
+  static_cast<Occupancy&>(*occupancy_) = occupancy;
   if (occupancy.any()) p.set_extension(occupancy_.get());
   const uint64_t cycles = transport(buffer, p, offset);
   if (occupancy.any()) p.clear_extension(occupancy_.get());

@@ -23,6 +23,7 @@
 #include <tlm>
 
 #include "modules/systolic_array_core.h"
+#include "modules/timeline.h"
 #include "numerics/bfp.h"
 #include "td3/schedule.h"
 
@@ -38,12 +39,9 @@ template <class Module>
 using UnitInitiatorSocket = tlm_utils::simple_initiator_socket<Module, 32, unit_protocol_types>;
 using UnitTargetSocketBase = tlm::tlm_target_socket<32, unit_protocol_types>;
 
-// What a memory access does to a buffer's occupancy (the intermediate results that live in it).
-struct OccupancyExtension : tlm::tlm_extension<OccupancyExtension> {
-  int64_t fill = 0;     // bytes that now live in the buffer
-  int64_t release = 0;  // bytes that are dead
-  bool drain = false;   // everything dynamic is dead (the iteration is over)
-
+// What a memory access does to a buffer's occupancy (modules::Occupancy, timeline.h), carried on
+// the access.
+struct OccupancyExtension : tlm::tlm_extension<OccupancyExtension>, Occupancy {
   tlm::tlm_extension_base* clone() const override { return new OccupancyExtension(*this); }
   void copy_from(const tlm::tlm_extension_base& other) override {
     *this = static_cast<const OccupancyExtension&>(other);

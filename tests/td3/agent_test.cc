@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "td3/random_replay.h"
+
 #include <variant>
 
 #include "td3/program.h"
@@ -19,14 +21,7 @@ Td3Config small_config() {
 }
 
 void fill(Agent& agent, int n, int obs, int act) {
-  numerics::Rng rng(11);
-  for (int t = 0; t < n; ++t) {
-    std::vector<float> s(obs), a(act), s2(obs);
-    for (float& v : s) v = static_cast<float>(rng.uniform(-1, 1));
-    for (float& v : a) v = static_cast<float>(rng.uniform(-1, 1));
-    for (float& v : s2) v = static_cast<float>(rng.uniform(-1, 1));
-    agent.store(s, a, static_cast<float>(rng.uniform(-1, 1)), s2, t % 7 == 0);
-  }
+  fill_random(agent, n, obs, act, 11, 7);
 }
 
 std::vector<float> weights(Agent& agent) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "td3/random_replay.h"
+
 #include <string>
 #include <vector>
 
@@ -64,14 +66,7 @@ std::vector<Case> cases() {
 }
 
 void fill(Agent& agent, int n, int obs, int act) {
-  numerics::Rng rng(3);
-  for (int t = 0; t < n; ++t) {
-    std::vector<float> s(obs), a(act), s2(obs);
-    for (float& v : s) v = static_cast<float>(rng.uniform(-1, 1));
-    for (float& v : a) v = static_cast<float>(rng.uniform(-1, 1));
-    for (float& v : s2) v = static_cast<float>(rng.uniform(-1, 1));
-    agent.store(s, a, static_cast<float>(rng.uniform(-1, 1)), s2, t % 9 == 0);
-  }
+  fill_random(agent, n, obs, act, 3, 9);
 }
 
 void expect_same(const Program& derived, const Program& recorded, const std::string& what) {
