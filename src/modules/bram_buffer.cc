@@ -1,5 +1,7 @@
 #include "modules/bram_buffer.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -7,11 +9,10 @@
 
 namespace td3sim::modules {
 
-BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
-                       const ClockDomain& clock, Tracer* tracer, int trace_value)
-    : UnitModule(name, clock), config_(config), tracer_(tracer), trace_value_(trace_value) {
+BramBuffer::BramBuffer(const std::string& name, const BramConfig& config)
+    : UnitModel(name), config_(config) {
   if (config.capacity_kib < 0 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
-    throw std::invalid_argument(std::string(basename()) +
+    throw std::invalid_argument(name +
                                 ": capacity_kib >= 0, word_bits and ports >= 1, latency >= 0");
   }
 }
@@ -19,9 +20,9 @@ BramBuffer::BramBuffer(sc_core::sc_module_name name, const BramConfig& config,
 void BramBuffer::reserve(const std::string& region, int64_t bytes) {
   if (!sized_to_peak() && reserved_ + bytes > capacity_bytes()) {
     throw std::invalid_argument(
-        std::string(basename()) + ": region '" + region + "' of " + std::to_string(bytes) +
-        " bytes does not fit (" + std::to_string(capacity_bytes() - reserved_) + " of " +
-        std::to_string(capacity_bytes()) + " bytes left); raise capacity_kib");
+        name() + ": region '" + region + "' of " + std::to_string(bytes) + " bytes does not fit (" +
+        std::to_string(capacity_bytes() - reserved_) + " of " + std::to_string(capacity_bytes()) +
+        " bytes left); raise capacity_kib");
   }
   reserved_ += bytes;
   peak_ = std::max(peak_, occupancy_bytes());
@@ -32,10 +33,8 @@ void BramBuffer::fill(int64_t bytes) {
   peak_ = std::max(peak_, occupancy_bytes());
   if (!warned_ && !sized_to_peak() && occupancy_bytes() > capacity_bytes()) {
     warned_ = true;
-    SC_REPORT_WARNING(name(),
-                      ("holds " + std::to_string(occupancy_bytes()) + " bytes, more than its " +
-                       std::to_string(capacity_bytes()) + "; raise capacity_kib")
-                          .c_str());
+    spdlog::warn("{}: holds {} bytes, more than its {}; raise capacity_kib", name(),
+                 occupancy_bytes(), capacity_bytes());
   }
 }
 
@@ -75,34 +74,24 @@ Resources BramBuffer::resources(const Costing&) const {
   return {0, 0, static_cast<double>(bram36()), 0, static_cast<double>(uram288())};
 }
 
-void BramBuffer::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
-  OccupancyExtension* occupancy = nullptr;
-  trans.get_extension(occupancy);
-  const int64_t bytes = trans.get_data_length();
-  const uint64_t c = cycles(bytes);
+Status BramBuffer::access(const Access& a, uint64_t& cycles) {
+  const bool occupancy_only = a.command == Access::Command::none;
+  if (occupancy_only && (!a.occupancy.any() || a.bytes != 0)) return Status::command_error;
+  cycles = this->cycles(a.bytes);
   // What the ports moved: the access's bytes, or its packed words when stored as pe_format.
-  const int64_t moved =
-      config_.stored_as == StoredAs::pe_format ? port_words(bytes) * config_.word_bits / 8 : bytes;
-  if (trans.is_read()) {
+  const int64_t moved = config_.stored_as == StoredAs::pe_format
+                            ? port_words(a.bytes) * config_.word_bits / 8
+                            : a.bytes;
+  if (a.command == Access::Command::read) {
     stats_.count(Counter::bytes_read, static_cast<uint64_t>(moved));
-  } else if (trans.is_write()) {
+  } else if (a.command == Access::Command::write) {
     stats_.count(Counter::bytes_written, static_cast<uint64_t>(moved));
-  } else if (!occupancy || bytes != 0) {
-    trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
-    return;
   }
-  stats_.busy(c);
-  delay += clock_.time(c);
-  if (occupancy) {
-    if (occupancy->drain) drain();
-    release(occupancy->release);
-    fill(occupancy->fill);
-    if (tracer_) {
-      tracer_->value(trace_value_, sc_core::sc_time_stamp() + delay,
-                     static_cast<uint64_t>(occupancy_bytes()));
-    }
-  }
-  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+  stats_.busy(cycles);
+  if (a.occupancy.drain) drain();
+  release(a.occupancy.release);
+  fill(a.occupancy.fill);
+  return Status::ok;
 }
 
 }  // namespace td3sim::modules

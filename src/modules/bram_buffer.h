@@ -8,28 +8,22 @@
 // of those words. The data stay in the agent's matrices (the golden state), which the
 // buffer holds by reference: it models capacity, placement (named regions), occupancy and port
 // traffic, not storage. A region that does not fit is an error at construction. An access's
-// OccupancyExtension (modules/unit_protocol.h) fills, releases or drains the dynamic part; a
-// tracer, when given, gets the occupancy as value `trace_value` whenever it changes.
+// occupancy (Access::occupancy) fills, releases or drains the dynamic part; the occupancy is the
+// level a trace shows.
 
 #include <algorithm>
 #include <string>
-#include <systemc>
-#include <vector>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/params.h"
-#include "modules/tracer.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
-class BramBuffer : public UnitModule {
+class BramBuffer : public UnitModel {
  public:
-  BramBuffer(sc_core::sc_module_name name, const BramConfig& config, const ClockDomain& clock,
-             Tracer* tracer = nullptr, int trace_value = 0);
+  BramBuffer(const std::string& name, const BramConfig& config);
 
   // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
   void reserve(const std::string& region, int64_t bytes);
@@ -60,14 +54,15 @@ class BramBuffer : public UnitModule {
   }
   const BramConfig& config() const { return config_; }
 
+  // A read, a write, or occupancy only (no command, no bytes); an op is a command error.
+  Status access(const Access& a, uint64_t& cycles) override;
+  uint64_t level() const override { return static_cast<uint64_t>(occupancy_bytes()); }
+
  private:
   // Blocks of `block_bits` bits, `width` bits wide, that hold the buffer's capacity.
   int64_t blocks(int width, int64_t block_bits) const;
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
 
   BramConfig config_;
-  Tracer* tracer_;
-  int trace_value_;
   int64_t reserved_ = 0, dynamic_ = 0, peak_ = 0;
   bool warned_ = false;
 };

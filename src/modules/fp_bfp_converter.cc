@@ -4,9 +4,8 @@
 
 namespace td3sim::modules {
 
-FpBfpConverter::FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
-                               const ClockDomain& clock)
-    : UnitModule(name, clock), config_(config) {
+FpBfpConverter::FpBfpConverter(const std::string& name, const ConverterConfig& config)
+    : UnitModel(name), config_(config) {
   if (config.elements_per_cycle < 1 || config.latency < 0) {
     throw std::invalid_argument("fp_bfp_converter: elements_per_cycle >= 1, latency >= 0");
   }
@@ -18,21 +17,11 @@ uint64_t FpBfpConverter::cycles(int64_t elements) const {
                                                      config_.elements_per_cycle);
 }
 
-void FpBfpConverter::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
-  OpExtension* op = op_of(trans);
-  if (!op) return;
-  op->cycles = cycles(op->elements);
-  stats_.busy(op->cycles);
-  stats_.count(Counter::conversions, static_cast<uint64_t>(op->elements));
-  delay += clock_.time(op->cycles);
-  trans.set_response_status(tlm::TLM_OK_RESPONSE);
-}
-
-OpExtension* op_of(tlm::tlm_generic_payload& trans) {
-  OpExtension* op = nullptr;
-  trans.get_extension(op);
-  if (!op) trans.set_response_status(tlm::TLM_COMMAND_ERROR_RESPONSE);
-  return op;
+Status FpBfpConverter::op(OpRequest& r, uint64_t& cycles) {
+  cycles = this->cycles(r.elements);
+  stats_.busy(cycles);
+  stats_.count(Counter::conversions, static_cast<uint64_t>(r.elements));
+  return Status::ok;
 }
 
 }  // namespace td3sim::modules

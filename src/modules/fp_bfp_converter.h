@@ -6,22 +6,18 @@
 // (numerics/), so this unit only times and counts. Not modelled: the back conversion, which the
 // array's output stage does with its one scaling per result.
 
-#include <tlm_utils/simple_target_socket.h>
-#include <systemc>
+#include <string>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
-class FpBfpConverter : public UnitModule {
+class FpBfpConverter : public UnitModel {
  public:
-  FpBfpConverter(sc_core::sc_module_name name, const ConverterConfig& config,
-                 const ClockDomain& clock);
+  FpBfpConverter(const std::string& name, const ConverterConfig& config);
   uint64_t cycles(int64_t elements) const;
   // Per lane (element per cycle); none when the PEs are fp32 (nothing to convert).
   Resources resources(const Costing& k) const override {
@@ -32,10 +28,9 @@ class FpBfpConverter : public UnitModule {
   double energy_pj(const Counts& n, const Costing& k) const override {
     return of(n, Counter::conversions) * k.energy.conversion_pj;
   }
+  Status op(OpRequest& r, uint64_t& cycles) override;  // kind convert
 
  private:
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
-
   ConverterConfig config_;
 };
 

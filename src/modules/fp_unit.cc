@@ -7,11 +7,11 @@
 
 namespace td3sim::modules {
 
-FpUnit::FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock)
-    : UnitModule(name, clock), config_(config) {
+FpUnit::FpUnit(const std::string& name, const FpUnitConfig& config)
+    : UnitModel(name), config_(config) {
   if (config.multipliers < 1 || config.adders < 1 || config.special_units < 1 || config.lanes < 1 ||
       config.latency < 0) {
-    throw std::invalid_argument(std::string(basename()) +
+    throw std::invalid_argument(name +
                                 ": multipliers, adders, special_units, lanes >= 1, latency >= 0");
   }
 }
@@ -25,17 +25,14 @@ uint64_t FpUnit::cycles(const td3::FpOp& op) const {
                                ceil_div(op.elements, config_.lanes) * per_element);
 }
 
-void FpUnit::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
-  OpExtension* op = op_of(trans);
-  if (!op) return;
-  const td3::FpOp& f = op->fp;
-  op->cycles = cycles(f);
-  stats_.busy(op->cycles);
+Status FpUnit::op(OpRequest& r, uint64_t& cycles) {
+  const td3::FpOp& f = r.fp;
+  cycles = this->cycles(f);
+  stats_.busy(cycles);
   stats_.count(Counter::fp32_multiplies, static_cast<uint64_t>(f.elements * f.multiplies));
   stats_.count(Counter::fp32_adds, static_cast<uint64_t>(f.elements * f.adds));
   stats_.count(Counter::fp32_specials, static_cast<uint64_t>(f.elements * f.specials));
-  delay += clock_.time(op->cycles);
-  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+  return Status::ok;
 }
 
 }  // namespace td3sim::modules

@@ -9,21 +9,18 @@
 // cycles (one element per lane per that many cycles, the pipeline filled once). The op is a
 // descriptor: the loss or the optimizer step was computed by the golden agent.
 
-#include <tlm_utils/simple_target_socket.h>
-#include <systemc>
+#include <string>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
-class FpUnit : public UnitModule {
+class FpUnit : public UnitModel {
  public:
-  FpUnit(sc_core::sc_module_name name, const FpUnitConfig& config, const ClockDomain& clock);
+  FpUnit(const std::string& name, const FpUnitConfig& config);
   uint64_t cycles(const td3::FpOp& op) const;
   Resources resources(const Costing& k) const override {  // lanes × its fp32 operators
     const ResourceCosts& c = k.resources;
@@ -38,10 +35,9 @@ class FpUnit : public UnitModule {
            of(n, Counter::fp32_specials) * k.energy.fp32_special_pj;
   }
   const FpUnitConfig& config() const { return config_; }
+  Status op(OpRequest& r, uint64_t& cycles) override;  // kind fp
 
  private:
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
-
   FpUnitConfig config_;
 };
 

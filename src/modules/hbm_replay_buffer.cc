@@ -9,10 +9,9 @@
 
 namespace td3sim::modules {
 
-HbmReplayBuffer::HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config,
-                                 const ClockDomain& clock, int64_t capacity, int obs_dim,
-                                 int act_dim, td3::ReplayBuffer* storage)
-    : UnitModule(name, clock),
+HbmReplayBuffer::HbmReplayBuffer(const std::string& name, const HbmConfig& config, int64_t capacity,
+                                 int obs_dim, int act_dim, td3::ReplayBuffer* storage)
+    : UnitModel(name),
       config_(config),
       capacity_(capacity),
       obs_dim_(obs_dim),
@@ -53,64 +52,57 @@ uint64_t HbmReplayBuffer::sample_cycles(int64_t transitions, int64_t bytes_per_t
                                    ceil_div(bytes_per_transition, config_.bytes_per_cycle));
 }
 
-void HbmReplayBuffer::transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) {
-  OpExtension* op = nullptr;
-  trans.get_extension(op);
-  uint64_t cycles = 0;
-  if (op && op->kind == OpExtension::Kind::sample) {
-    const int64_t bytes = op->sample.transitions * op->sample.bytes_per_transition;
-    cycles = sample_cycles(op->sample.transitions, op->sample.bytes_per_transition);
-    stats_.count(Counter::bytes_read, static_cast<uint64_t>(bytes));
-    op->cycles = cycles;
-  } else if (trans.is_write() && trans.get_address() == kTransitionAddress &&
-             trans.get_data_length() == transition_bytes()) {
-    if (storage_) {
-      std::vector<float>& t = transition_;  // the payload's bytes need not be aligned for floats
-      t.resize(static_cast<size_t>(transition_bytes() / 4));
-      std::memcpy(t.data(), trans.get_data_ptr(), trans.get_data_length());
-      storage_->add_packed(t.data());
-    }
-    ++stored_;
-    cycles = write_cycles(trans.get_data_length());
-    stats_.count(Counter::bytes_written, trans.get_data_length());
-  } else {
-    trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
-    return;
-  }
+Status HbmReplayBuffer::op(OpRequest& r, uint64_t& cycles) {
+  if (r.kind != OpRequest::Kind::sample) return Status::address_error;
+  const int64_t bytes = r.sample.transitions * r.sample.bytes_per_transition;
+  cycles = sample_cycles(r.sample.transitions, r.sample.bytes_per_transition);
+  stats_.count(Counter::bytes_read, static_cast<uint64_t>(bytes));
   stats_.busy(cycles);
-  delay += clock_.time(cycles);
-  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+  return Status::ok;
 }
 
-unsigned int HbmReplayBuffer::debug_transport(tlm::tlm_generic_payload& trans) {
-  if (!storage_) {
-    trans.set_response_status(tlm::TLM_ADDRESS_ERROR_RESPONSE);
-    return 0;
+Status HbmReplayBuffer::access(const Access& a, uint64_t& cycles) {
+  if (a.command != Access::Command::write || a.address != kTransitionAddress ||
+      a.bytes != transition_bytes()) {
+    return Status::address_error;
   }
+  if (storage_) {
+    std::vector<float>& t = transition_;  // the payload's bytes need not be aligned for floats
+    t.resize(static_cast<size_t>(transition_bytes() / 4));
+    std::memcpy(t.data(), a.data, static_cast<size_t>(a.bytes));
+    storage_->add_packed(t.data());
+  }
+  ++stored_;
+  cycles = write_cycles(a.bytes);
+  stats_.count(Counter::bytes_written, static_cast<uint64_t>(a.bytes));
+  stats_.busy(cycles);
+  return Status::ok;
+}
+
+Status HbmReplayBuffer::debug(bool write, uint64_t address, unsigned char* data, size_t bytes,
+                              size_t& done) {
+  done = 0;
+  if (!storage_) return Status::address_error;
   td3::ReplayBuffer& replay = *storage_;
   std::vector<float>* regions[] = {&replay.s(), &replay.a(), &replay.r(), &replay.s2(),
                                    &replay.terminated()};
-  uint64_t address = trans.get_address();
-  unsigned char* data = trans.get_data_ptr();
-  unsigned int left = trans.get_data_length(), done = 0;
+  size_t left = bytes;
   for (std::vector<float>* r : regions) {
     const uint64_t size = r->size() * sizeof(float);
     if (address < size && left > 0) {
-      const unsigned int n = static_cast<unsigned int>(std::min<uint64_t>(left, size - address));
+      const size_t n = static_cast<size_t>(std::min<uint64_t>(left, size - address));
       auto* base = reinterpret_cast<unsigned char*>(r->data()) + address;
-      if (trans.is_read()) {
-        std::memcpy(data + done, base, n);
-      } else {
+      if (write) {
         std::memcpy(base, data + done, n);
+      } else {
+        std::memcpy(data + done, base, n);
       }
       done += n, left -= n, address = 0;
     } else {
       address -= std::min(address, size);
     }
   }
-  trans.set_response_status(done == trans.get_data_length() ? tlm::TLM_OK_RESPONSE
-                                                            : tlm::TLM_ADDRESS_ERROR_RESPONSE);
-  return done;
+  return done == bytes ? Status::ok : Status::address_error;
 }
 
 }  // namespace td3sim::modules

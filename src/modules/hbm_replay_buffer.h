@@ -8,32 +8,29 @@
 //  - an OpExtension of kind sample: B random transitions read, spread over the channels:
 //    latency + ceil(B / channels) · ceil(bytes_per_transition / bytes_per_cycle) cycles (the data
 //    are gathered by the agent's own code from this same storage);
-//  - transport_dbg: zero-time reads and writes of the raw storage, laid out as the regions
+//  - debug: zero-time reads and writes of the raw storage, laid out as the regions
 //    s | a | r | s' | terminated, each capacity × width fp32 values (checkpoints, tests).
 // Not modelled: bank conflicts, refresh, the HBM controller's reordering.
 
-#include <tlm_utils/simple_target_socket.h>
 #include <cstdint>
-#include <systemc>
+#include <string>
 #include <vector>
 
-#include "modules/clock.h"
 #include "modules/params.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 #include "td3/replay_buffer.h"
 
 namespace td3sim::modules {
 
-class HbmReplayBuffer : public UnitModule {
+class HbmReplayBuffer : public UnitModel {
  public:
   static constexpr uint64_t kTransitionAddress = 0;
 
   // A ring of `capacity` transitions of these dimensions; `storage` holds them (null: none).
   // Throws std::invalid_argument when the ring does not fit in capacity_gib.
-  HbmReplayBuffer(sc_core::sc_module_name name, const HbmConfig& config, const ClockDomain& clock,
-                  int64_t capacity, int obs_dim, int act_dim, td3::ReplayBuffer* storage);
+  HbmReplayBuffer(const std::string& name, const HbmConfig& config, int64_t capacity, int obs_dim,
+                  int act_dim, td3::ReplayBuffer* storage);
 
   uint64_t write_cycles(int64_t bytes) const;
   uint64_t sample_cycles(int64_t transitions, int64_t bytes_per_transition) const;
@@ -45,10 +42,12 @@ class HbmReplayBuffer : public UnitModule {
     return (of(n, Counter::bytes_read) + of(n, Counter::bytes_written)) * k.energy.hbm_pj_per_byte;
   }
 
- private:
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
-  unsigned int debug_transport(tlm::tlm_generic_payload& trans) override;
+  Status op(OpRequest& r, uint64_t& cycles) override;         // kind sample
+  Status access(const Access& a, uint64_t& cycles) override;  // a transition's write
+  Status debug(bool write, uint64_t address, unsigned char* data, size_t bytes,
+               size_t& done) override;
 
+ private:
   HbmConfig config_;
   int64_t capacity_;
   int obs_dim_, act_dim_;

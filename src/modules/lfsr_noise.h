@@ -6,21 +6,18 @@
 // cycles.
 // The numbers themselves come from the agent's RandomSource, so the two models draw the same.
 
-#include <tlm_utils/simple_target_socket.h>
-#include <systemc>
+#include <string>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/params.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
-class LfsrNoise : public UnitModule {
+class LfsrNoise : public UnitModel {
  public:
-  LfsrNoise(sc_core::sc_module_name name, const NoiseConfig& config, const ClockDomain& clock);
+  LfsrNoise(const std::string& name, const NoiseConfig& config);
   uint64_t cycles(const td3::NoiseOp& op) const;
   // LFSR words for these counts of actions (the power model's): uniforms, indices, normals.
   uint64_t words(uint64_t uniforms, uint64_t indices, uint64_t normals) const {
@@ -34,10 +31,9 @@ class LfsrNoise : public UnitModule {
     return words(of(n, Counter::uniforms), of(n, Counter::indices), of(n, Counter::normals)) *
            k.energy.lfsr_word_pj;
   }
+  Status op(OpRequest& r, uint64_t& cycles) override;  // kind noise
 
  private:
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
-
   NoiseConfig config_;
 };
 

@@ -9,11 +9,8 @@
 
 namespace td3sim::modules {
 
-using tlm::tlm_generic_payload;
-
-SystolicArray::SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config,
-                             const ClockDomain& clock)
-    : UnitModule(name, clock), config_(config) {
+SystolicArray::SystolicArray(const std::string& name, const ArrayConfig& config)
+    : UnitModel(name), config_(config) {
   if (config.shape.rows < 1 || config.shape.cols < 1 || config.count < 1) {
     throw std::invalid_argument("systolic_array: rows, cols and count must be at least 1");
   }
@@ -97,27 +94,22 @@ int SystolicArray::accumulator_bits(const numerics::NumberFormat& pe) const {
   return 2 * numerics::operand_bits(pe) + log2_k;
 }
 
-void SystolicArray::transport(tlm_generic_payload& trans, sc_core::sc_time& delay) {
-  OpExtension* op = op_of(trans);
-  if (!op) return;
-  const td3::GemmOp& g = op->gemm;
+Status SystolicArray::op(OpRequest& r, uint64_t& cycles) {
+  const td3::GemmOp& g = r.gemm;
   max_m_ = std::max(max_m_, g.m);
   max_k_ = std::max(max_k_, g.k);
-  op->traffic = gemm_traffic(config_, g.m, g.k, g.n);
-  const bool explicit_operands = op->a || op->b || op->out;
-  const uint64_t cycles =
-      explicit_operands ? run_explicit(*op) : gemm_cycles(config_, g.m, g.k, g.n, g.head);
+  r.traffic = gemm_traffic(config_, g.m, g.k, g.n);
+  const bool explicit_operands = r.a || r.b || r.out;
+  cycles = explicit_operands ? run_explicit(r) : gemm_cycles(config_, g.m, g.k, g.n, g.head);
   const bool fp32 = g.format.left.kind == numerics::Kind::fp32;
   stats_.busy(cycles);
   stats_.count(fp32 ? Counter::macs_fp32 : Counter::macs_bfp,
                static_cast<uint64_t>(g.m * g.k * g.n));
   stats_.count(Counter::gemms, 1);
-  op->cycles = cycles;
-  delay += clock_.time(cycles);
-  trans.set_response_status(tlm::TLM_OK_RESPONSE);
+  return Status::ok;
 }
 
-uint64_t SystolicArray::run_explicit(const OpExtension& op) {
+uint64_t SystolicArray::run_explicit(const OpRequest& op) {
   if (!op.a || !op.b || !op.out) {
     throw std::invalid_argument("systolic_array: a GEMM with explicit operands needs a, b and out");
   }

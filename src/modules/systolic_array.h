@@ -9,21 +9,18 @@
 // stalls (the controller overlaps memory traffic with the array and takes the slower), activation
 // functions (in the output path).
 
-#include <tlm_utils/simple_target_socket.h>
-#include <systemc>
+#include <string>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/systolic_array_core.h"
 #include "modules/unit.h"
-#include "modules/unit_module.h"
-#include "modules/unit_protocol.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
-class SystolicArray : public UnitModule {
+class SystolicArray : public UnitModel {
  public:
-  SystolicArray(sc_core::sc_module_name name, const ArrayConfig& config, const ClockDomain& clock);
+  SystolicArray(const std::string& name, const ArrayConfig& config);
 
   const ArrayConfig& config() const { return config_; }
   int64_t pe_count() const;  // P·R·C
@@ -45,10 +42,10 @@ class SystolicArray : public UnitModule {
            of(n, Counter::macs_bfp) *
                (k.energy.bfp_mac_pj_base + k.energy.bfp_mac_pj_per_bit2 * bits * bits);
   }
+  Status op(OpRequest& r, uint64_t& cycles) override;  // kind gemm
 
  private:
-  void transport(tlm::tlm_generic_payload& trans, sc_core::sc_time& delay) override;
-  uint64_t run_explicit(const OpExtension& op);
+  uint64_t run_explicit(const OpRequest& op);
 
   ArrayConfig config_;
   int64_t max_m_ = 0, max_k_ = 0;  // the largest GEMM rows and reduction seen: accumulator sizing

@@ -21,19 +21,12 @@
 
 #include "modules/params.h"
 #include "modules/systolic_array_core.h"
+#include "modules/unit_model.h"
 #include "modules/units.h"
 #include "td3/optimizer.h"
 #include "td3/schedule.h"
 
 namespace td3sim::modules {
-
-// What an access does to a buffer's occupancy (the intermediate results that live in it).
-struct Occupancy {
-  int64_t fill = 0;     // bytes that now live in the buffer
-  int64_t release = 0;  // bytes that are dead
-  bool drain = false;   // everything dynamic is dead
-  bool any() const { return fill != 0 || release != 0 || drain; }
-};
 
 // The op a trace shows (the `op` signal): none, the three GEMMs, loss, weight update, random
 // numbers, replay sample.

@@ -7,7 +7,8 @@
 //    TLM_IGNORE_COMMAND and no data, and carries an OpExtension, which is mandatory (a unit answers
 //    TLM_COMMAND_ERROR_RESPONSE without one): the op's descriptor (td3/schedule.h), never code.
 //    The unit times and counts it and adds its cycles to the delay; the math is the golden
-//    agent's, done before the op is sent (td3/program.h).
+//    agent's, done before the op is sent (td3/program.h). Units are UnitModules: the shell
+//    (unit_module.h) decodes the payload for the unit's plain C++ model (unit_model.h).
 //  - Memory traffic to a BRAM buffer is a read or write of data_length bytes with a null data
 //    pointer: the data stay in the agent's matrices, so the transaction carries timing and
 //    occupancy, not bytes. An OccupancyExtension, optional, says what the access does to the
@@ -22,10 +23,7 @@
 #include <cstdint>
 #include <tlm>
 
-#include "modules/systolic_array_core.h"
-#include "modules/timeline.h"
-#include "numerics/bfp.h"
-#include "td3/schedule.h"
+#include "modules/unit_model.h"
 
 namespace td3sim::modules {
 
@@ -39,8 +37,8 @@ template <class Module>
 using UnitInitiatorSocket = tlm_utils::simple_initiator_socket<Module, 32, unit_protocol_types>;
 using UnitTargetSocketBase = tlm::tlm_target_socket<32, unit_protocol_types>;
 
-// What a memory access does to a buffer's occupancy (modules::Occupancy, timeline.h), carried on
-// the access.
+// What a memory access does to a buffer's occupancy (modules::Occupancy, unit_model.h), carried
+// on the access.
 struct OccupancyExtension : tlm::tlm_extension<OccupancyExtension>, Occupancy {
   tlm::tlm_extension_base* clone() const override { return new OccupancyExtension(*this); }
   void copy_from(const tlm::tlm_extension_base& other) override {
@@ -48,22 +46,8 @@ struct OccupancyExtension : tlm::tlm_extension<OccupancyExtension>, Occupancy {
   }
 };
 
-struct OpExtension : tlm::tlm_extension<OpExtension> {
-  enum class Kind { gemm, fp, noise, sample, convert };
-  Kind kind = Kind::gemm;
-  td3::GemmOp gemm;
-  td3::FpOp fp;
-  td3::NoiseOp noise;
-  td3::SampleOp sample;
-  int64_t elements = 0;  // convert: values to take from fp32 to BFP
-  // A GEMM's explicit BFP operands and result (testbenches, `td3sim gemm`): data, which the
-  // array computes with its own exact or PE-level model to validate it; null in a training op.
-  const numerics::BfpMatrix* a = nullptr;
-  const numerics::BfpMatrix* b = nullptr;
-  numerics::Matrix* out = nullptr;
-  uint64_t cycles = 0;           // set by the unit
-  modules::GemmTraffic traffic;  // gemm: set by the array, the operand words its dataflow moves
-
+// An op's descriptor (modules::OpRequest, unit_model.h), carried on an op payload.
+struct OpExtension : tlm::tlm_extension<OpExtension>, OpRequest {
   tlm::tlm_extension_base* clone() const override { return new OpExtension(*this); }
   void copy_from(const tlm::tlm_extension_base& other) override {
     *this = static_cast<const OpExtension&>(other);
@@ -90,8 +74,5 @@ class OpPayload {
   tlm::tlm_generic_payload payload_;
   OpExtension* ext_;
 };
-
-// The extension of a payload that must carry one, or an error response when it does not.
-OpExtension* op_of(tlm::tlm_generic_payload& trans);
 
 }  // namespace td3sim::modules

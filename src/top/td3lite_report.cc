@@ -61,7 +61,7 @@ json Td3liteTop::report() const {
                         array.stats().action(modules::Counter::macs_bfp);
   const double pe = static_cast<double>(array.pe_count());
   const uint64_t array_busy = array.stats().busy_cycles();
-  const modules::Counts& array_training = training_counts_[accounted_index(array.basename())];
+  const modules::Counts& array_training = training_counts_[accounted_index(array.name())];
   // The training iterations' MACs, and the FIPS these PEs would reach if every one of them did a
   // useful MAC on every cycle and nothing else took time: the ceiling of any schedule.
   const double macs_per_iteration =
@@ -80,11 +80,11 @@ json Td3liteTop::report() const {
   json buffers;
   for (const Unit u : {Unit::weight_buffer, Unit::intermediate_buffer, Unit::gradient_buffer}) {
     const modules::BramBuffer* b = &unit<modules::BramBuffer>(u);
-    buffers[b->basename()] = {{"capacity_bytes", b->capacity_bytes()},
-                              {"reserved_bytes", b->reserved_bytes()},
-                              {"peak_bytes", b->peak_bytes()},
-                              {"bram36", b->bram36()},
-                              {"uram288", b->uram288()}};
+    buffers[b->name()] = {{"capacity_bytes", b->capacity_bytes()},
+                          {"reserved_bytes", b->reserved_bytes()},
+                          {"peak_bytes", b->peak_bytes()},
+                          {"bram36", b->bram36()},
+                          {"uram288", b->uram288()}};
   }
   r["buffers"] = buffers;
   const modules::HbmReplayBuffer& hbm = unit<modules::HbmReplayBuffer>(Unit::hbm_replay_buffer);

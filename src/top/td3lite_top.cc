@@ -48,6 +48,20 @@ IterationTime& IterationTime::operator+=(const IterationTime& o) {
 
 namespace {
 
+// The trace value that shows a unit's level (a buffer's occupancy), or -1.
+int trace_value(Unit u) {
+  switch (u) {
+    case Unit::weight_buffer:
+      return modules::kTraceWeightBytes;
+    case Unit::intermediate_buffer:
+      return modules::kTraceIntermediateBytes;
+    case Unit::gradient_buffer:
+      return modules::kTraceGradientBytes;
+    default:
+      return -1;
+  }
+}
+
 std::unique_ptr<modules::Tracer> make_tracer(const Config& c, const std::string& path) {
   if (!c.trace.enabled) return nullptr;
   return std::make_unique<modules::Tracer>("tracer", path, modules::trace_units(),
@@ -70,9 +84,12 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
             modules::kTracePcieBytes) {
   modules::check_picosecond_resolution();
   for (int u = 0; u < modules::kUnitCount; ++u) {
-    units_[u] = make_unit(static_cast<Unit>(u));
-    controller_.units[u].bind(units_[u]->socket);
-    accounted_.push_back({modules::unit_name(static_cast<Unit>(u)), units_[u].get()});
+    const Unit unit = static_cast<Unit>(u);
+    units_[u] = make_unit(unit);
+    modules_[u] = std::make_unique<modules::UnitModule>(modules::unit_name(unit), *units_[u],
+                                                        clock_, tracer_.get(), trace_value(unit));
+    controller_.units[u].bind(modules_[u]->socket);
+    accounted_.push_back({modules::unit_name(unit), units_[u].get()});
   }
   pcie_.socket.bind(controller_.host);
   accounted_.push_back({pcie_.basename(), &pcie_});
@@ -96,33 +113,30 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
   SC_THREAD(host_thread);
 }
 
-std::unique_ptr<modules::UnitModule> Td3liteTop::make_unit(Unit u) {
+std::unique_ptr<modules::UnitModel> Td3liteTop::make_unit(Unit u) {
   const HwConfig& hw = config_.hw;
   const char* const name = modules::unit_name(u);
-  auto buffer = [&](const modules::BramConfig& c, int trace_value) {
-    return std::make_unique<modules::BramBuffer>(name, c, clock_, tracer_.get(), trace_value);
-  };
   switch (u) {
     case Unit::systolic_array:
-      return std::make_unique<modules::SystolicArray>(name, hw.array, clock_);
+      return std::make_unique<modules::SystolicArray>(name, hw.array);
     case Unit::fp_bfp_converter:
-      return std::make_unique<modules::FpBfpConverter>(name, hw.converter, clock_);
+      return std::make_unique<modules::FpBfpConverter>(name, hw.converter);
     case Unit::loss_unit:
-      return std::make_unique<modules::FpUnit>(name, hw.loss_unit, clock_);
+      return std::make_unique<modules::FpUnit>(name, hw.loss_unit);
     case Unit::wuu:
-      return std::make_unique<modules::FpUnit>(name, hw.wuu, clock_);
+      return std::make_unique<modules::FpUnit>(name, hw.wuu);
     case Unit::lfsr_noise:
-      return std::make_unique<modules::LfsrNoise>(name, hw.noise, clock_);
+      return std::make_unique<modules::LfsrNoise>(name, hw.noise);
     case Unit::hbm_replay_buffer:
-      return std::make_unique<modules::HbmReplayBuffer>(
-          name, hw.hbm, clock_, config_.td3.replay_capacity, datapath_.obs_dim(),
-          datapath_.act_dim(), datapath_.replay());
+      return std::make_unique<modules::HbmReplayBuffer>(name, hw.hbm, config_.td3.replay_capacity,
+                                                        datapath_.obs_dim(), datapath_.act_dim(),
+                                                        datapath_.replay());
     case Unit::weight_buffer:
-      return buffer(hw.weight_buffer, modules::kTraceWeightBytes);
+      return std::make_unique<modules::BramBuffer>(name, hw.weight_buffer);
     case Unit::intermediate_buffer:
-      return buffer(hw.intermediate_buffer, modules::kTraceIntermediateBytes);
+      return std::make_unique<modules::BramBuffer>(name, hw.intermediate_buffer);
     case Unit::gradient_buffer:
-      return buffer(hw.gradient_buffer, modules::kTraceGradientBytes);
+      return std::make_unique<modules::BramBuffer>(name, hw.gradient_buffer);
   }
   throw std::logic_error("td3lite_top: a unit without a module");
 }

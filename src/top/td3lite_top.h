@@ -40,6 +40,7 @@
 #include "modules/lfsr_noise.h"
 #include "modules/systolic_array.h"
 #include "modules/tracer.h"
+#include "modules/unit_module.h"
 
 namespace td3sim {
 
@@ -127,9 +128,11 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   modules::ClockDomain clock_;
   std::unique_ptr<modules::Tracer> tracer_;
   modules::Controller controller_;
-  // The units, by modules::Unit (units.h), each built from the config by make_unit.
-  std::array<std::unique_ptr<modules::UnitModule>, modules::kUnitCount> units_;
-  std::unique_ptr<modules::UnitModule> make_unit(modules::Unit u);
+  // The units, by modules::Unit (units.h): each one's model, built from the config by make_unit,
+  // and the SystemC module around it that the controller's socket binds to.
+  std::array<std::unique_ptr<modules::UnitModel>, modules::kUnitCount> units_;
+  std::array<std::unique_ptr<modules::UnitModule>, modules::kUnitCount> modules_;
+  std::unique_ptr<modules::UnitModel> make_unit(modules::Unit u);
   template <class U>
   U& unit(modules::Unit u) const {
     return static_cast<U&>(*units_[static_cast<size_t>(modules::index(u))]);

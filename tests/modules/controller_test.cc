@@ -14,6 +14,7 @@
 #include "modules/controller.h"
 #include "modules/hbm_replay_buffer.h"
 #include "modules/tracer.h"
+#include "modules/unit_module.h"
 
 namespace td3sim::modules {
 namespace {
@@ -85,6 +86,7 @@ struct Bench {
   td3::AgentDatapath datapath{agent};
   std::vector<std::unique_ptr<StubUnit>> stubs;
   HbmReplayBuffer hbm;
+  UnitModule hbm_module;
   Controller controller;
   Host host;
   std::vector<float> action = std::vector<float>(2);
@@ -92,15 +94,15 @@ struct Bench {
 
   Bench(const std::string& name, Flow flow,
         WeightUpdate weight_update = WeightUpdate::after_backprop)
-      : hbm((name + "_hbm").c_str(), HbmConfig{}, kClock, agent.replay().capacity(), 3, 2,
-            &agent.replay()),
+      : hbm(name + "_hbm", HbmConfig{}, agent.replay().capacity(), 3, 2, &agent.replay()),
+        hbm_module((name + "_hbm").c_str(), hbm, kClock),
         controller((name + "_controller").c_str(), datapath, kClock, nullptr, false, flow,
                    weight_update),
         host((name + "_host").c_str()) {
     for (int u = 0; u < kUnitCount; ++u) {
       if (static_cast<Unit>(u) == Unit::hbm_replay_buffer) {
         stubs.push_back(nullptr);
-        controller.units[u].bind(hbm.socket);
+        controller.units[u].bind(hbm_module.socket);
         continue;
       }
       const bool memory = static_cast<Unit>(u) >= Unit::weight_buffer;

@@ -12,6 +12,7 @@
 namespace td3sim::modules {
 namespace {
 
+using testing_support::Shelled;
 using testing_support::Testbench;
 
 numerics::Matrix random_matrix(numerics::Index rows, numerics::Index cols, numerics::Rng& rng) {
@@ -36,7 +37,7 @@ TEST_P(ArrayModule, FastAndPeLevelAgreeBitForBitAndInCycles) {
   pe_config.pe_level = true;
   const ClockDomain clock(160.0);
   Testbench tb("tb", 2);
-  SystolicArray fast("fast", fast_config, clock), pe("pe", pe_config, clock);
+  Shelled<SystolicArray> fast(clock, "fast", fast_config), pe(clock, "pe", pe_config);
   tb.sockets[0].bind(fast.socket);
   tb.sockets[1].bind(pe.socket);
 
@@ -89,7 +90,7 @@ TEST(ArrayModuleTiming, PapersGemmTakes77312Cycles) {
   ArrayConfig config;  // one 16×16 array, no double buffering
   const ClockDomain clock(160.0);
   Testbench tb("tb", 1);
-  SystolicArray array("array", config, clock);
+  Shelled<SystolicArray> array(clock, "array", config);
   tb.sockets[0].bind(array.socket);
   sc_core::sc_time delay;
   tb.run([&] {

@@ -21,6 +21,7 @@ namespace td3sim::modules {
 namespace {
 
 using sc_core::sc_time;
+using testing_support::Shelled;
 using testing_support::Testbench;
 
 const ClockDomain kClock(160.0);
@@ -44,13 +45,13 @@ void memory_access(tlm::tlm_generic_payload& p, tlm::tlm_command command, unsign
 // words), at 25 bits one (250 words, as fp32).
 TEST(BramBuffer, PackedValuesMoveSeveralToAPortWord) {
   Testbench tb("tb", 3);
-  std::vector<std::unique_ptr<BramBuffer>> buffers;
+  std::vector<std::unique_ptr<Shelled<BramBuffer>>> buffers;
   for (int bits : {13, 8, 25}) {
     BramConfig c{64, 32, 4, 2};
     c.stored_as = StoredAs::pe_format;
     c.value_bits = bits;
     buffers.push_back(
-        std::make_unique<BramBuffer>(("packed" + std::to_string(bits)).c_str(), c, kClock));
+        std::make_unique<Shelled<BramBuffer>>(kClock, "packed" + std::to_string(bits), c));
     tb.sockets[buffers.size() - 1].bind(buffers.back()->socket);
   }
   std::vector<sc_time> reads;
@@ -69,7 +70,7 @@ TEST(BramBuffer, PackedValuesMoveSeveralToAPortWord) {
 
 TEST(BramBuffer, MovesWordsThroughItsPortsAndRefusesWhatDoesNotFit) {
   Testbench tb("tb", 1);
-  BramBuffer bram("weight_buffer", BramConfig{64, 32, 4, 2}, kClock);
+  Shelled<BramBuffer> bram(kClock, "weight_buffer", BramConfig{64, 32, 4, 2});
   tb.sockets[0].bind(bram.socket);
   sc_time read, write;
   tb.run([&] {
@@ -106,11 +107,10 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
   td3::ReplayBuffer replay(100, 3, 2);
   Testbench tb("tb", 1);
   HbmConfig config;  // 32 channels of 32 bytes per cycle, 64 cycles of latency
-  HbmReplayBuffer hbm("hbm", config, kClock, 100, 3, 2, &replay);
+  Shelled<HbmReplayBuffer> hbm(kClock, "hbm", config, 100, 3, 2, &replay);
   HbmConfig tiny = config;
   tiny.capacity_gib = 0.001;  // 1 MiB, less than 1000 transitions of 2001 words (8 MB)
-  EXPECT_THROW(HbmReplayBuffer("small", tiny, kClock, 1000, 1000, 1000, nullptr),
-               std::invalid_argument);
+  EXPECT_THROW(HbmReplayBuffer("small", tiny, 1000, 1000, 1000, nullptr), std::invalid_argument);
   tb.sockets[0].bind(hbm.socket);
   std::vector<float> t = {1, 2, 3, 4, 5, 6, 7, 8, 9, 1};  // s, a, r, s', terminated
   std::vector<float> s2_back(3);
@@ -141,10 +141,10 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
 
 TEST(ComputeUnits, ConverterFpUnitsAndNoiseMeetTheirClosedForms) {
   Testbench tb("tb", 4);
-  FpBfpConverter converter("converter", ConverterConfig{16, 4}, kClock);
-  FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 1, 12}, kClock);  // the paper's WUU
-  FpUnit wide("wide", FpUnitConfig{2, 1, 1, 8, 12}, kClock);
-  LfsrNoise noise("noise", NoiseConfig{16, 2, 12}, kClock);
+  Shelled<FpBfpConverter> converter(kClock, "converter", ConverterConfig{16, 4});
+  Shelled<FpUnit> wuu(kClock, "wuu", FpUnitConfig{2, 1, 1, 1, 12});  // the paper's WUU
+  Shelled<FpUnit> wide(kClock, "wide", FpUnitConfig{2, 1, 1, 8, 12});
+  Shelled<LfsrNoise> noise(kClock, "noise", NoiseConfig{16, 2, 12});
   tb.sockets[0].bind(converter.socket);
   tb.sockets[1].bind(wuu.socket);
   tb.sockets[2].bind(wide.socket);
@@ -203,7 +203,7 @@ TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
   const EnergyCosts no_energy;  // resources only
   auto with = [&](const numerics::NumberFormat& pe) { return Costing{c, no_energy, pe}; };
   ArrayConfig config;  // 16×16
-  SystolicArray array("array", config, kClock);
+  SystolicArray array("array", config);
   auto dsp_per_pe = [&](int m) {
     numerics::NumberFormat f;
     f.kind = numerics::Kind::bfp;
@@ -233,21 +233,21 @@ TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
   ArrayConfig doubled = config;
   doubled.shape.double_buffer = true;
   doubled.count = 2;
-  SystolicArray two("two", doubled, kClock);
+  SystolicArray two("two", doubled);
   EXPECT_EQ(two.resources(with(bfp12)).ff, 512 * (3 * 13 + 50 + 3 * 13) + 32 * 3 * 26)
       << "a shadow weight register";
   // In fabric: the multiplier (1 LUT and 0.5 FF per bit-product), the 30-bit partial-sum adder
   // (6 LUTs per bit) and the weight, input and partial-sum registers.
   ArrayConfig fabric = config;
   fabric.dsp_share = 0;
-  SystolicArray soft("soft", fabric, kClock);
+  SystolicArray soft("soft", fabric);
   const Resources f12 = soft.resources(with(bfp12));
   EXPECT_EQ(f12.dsp, 0);
   EXPECT_EQ(f12.lut, 256 * (6 * 30 + 169 + 30) + 16 * 6 * 26);
   EXPECT_EQ(f12.ff, 256 * (3 * (13 + 13 + 30) + 0.5 * 169 + 50) + 16 * 3 * 26);
-  FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 4, 12}, kClock);
+  FpUnit wuu("wuu", FpUnitConfig{2, 1, 1, 4, 12});
   EXPECT_EQ(wuu.resources(with({})).dsp, 4 * (2 * 3 + 2));
-  BramBuffer bram("bram", BramConfig{64, 32, 4, 2}, kClock);
+  BramBuffer bram("bram", BramConfig{64, 32, 4, 2});
   EXPECT_EQ(bram.resources(with({})).bram36, 16);
 }
 

@@ -3,8 +3,12 @@
 // the test's body (so that b_transport and wait happen in a process), then stops the kernel.
 // One Testbench, and one run(), per test process.
 #include <functional>
+#include <string>
 #include <systemc>
+#include <utility>
 
+#include "modules/clock.h"
+#include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 
 namespace td3sim::testing_support {
@@ -38,6 +42,22 @@ class Testbench : public sc_core::sc_module {
     sc_core::sc_stop();
   }
   std::function<void()> body_;
+};
+
+// A unit's model in its SystemC shell, as the top builds it (modules/unit_module.h): the model's
+// own interface, and the shell's socket to bind a testbench's socket to.
+template <class Model>
+class Shelled : public Model {
+ public:
+  template <class... Args>
+  Shelled(const modules::ClockDomain& clock, const std::string& name, Args&&... args)
+      : Model(name, std::forward<Args>(args)...), module_(name.c_str(), *this, clock) {}
+
+ private:
+  modules::UnitModule module_;
+
+ public:
+  modules::UnitTargetSocket<modules::UnitModule>& socket = module_.socket;
 };
 
 }  // namespace td3sim::testing_support
