@@ -6,6 +6,7 @@ add_library(td3sim_core
   fp_unit.cc
   hbm_replay_buffer.cc
   lfsr_noise.cc
+  sequencer.cc
   systolic_array.cc
   systolic_array_core.cc
   timeline.cc

@@ -43,8 +43,7 @@ Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
       datapath_(datapath),
       clock_(clock),
       tracer_(tracer),
-      flow_(flow),
-      timeline_(*this, datapath.config().optimizer, parallel_heads, weight_update) {
+      sequencer_(*this, datapath, parallel_heads, flow, weight_update) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(static_cast<size_t>(datapath.obs_dim()));
   SC_HAS_PROCESS(Controller);
@@ -139,28 +138,40 @@ uint64_t Controller::memory(Unit buffer, bool write, int64_t bytes, uint64_t off
   return cycles;
 }
 
+uint64_t Controller::store(const std::vector<float>& transition) {
+  const int64_t bytes = static_cast<int64_t>(transition.size() * sizeof(float));
+  if (tracer_) tracer_->value(kTraceHbmBytes, now(), static_cast<uint64_t>(bytes));
+  tlm::tlm_generic_payload& p = memory_payload_;
+  p.set_command(tlm::TLM_WRITE_COMMAND);
+  p.set_address(HbmReplayBuffer::kTransitionAddress);
+  p.set_data_ptr(reinterpret_cast<unsigned char*>(const_cast<float*>(transition.data())));
+  p.set_data_length(static_cast<unsigned int>(bytes));
+  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+  const uint64_t cycles = transport(Unit::hbm_replay_buffer, p, 0);
+  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
+    throw std::runtime_error("controller: the HBM replay buffer refused a transition");
+  }
+  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
+  return cycles;
+}
+
 void Controller::op_begins(OpCode code, uint64_t offset) {
   if (tracer_) tracer_->value(kTraceOp, now() + clock_.time(offset), code);
 }
 
-void Controller::advanced(uint64_t cycles, int stage) {
+void Controller::advanced(uint64_t cycles, int /*stage*/) {
   local_ += cycles;
-  if (stage >= 0) stats_.busy(cycles);
   if (tracer_) tracer_->value(kTraceOp, now(), kNone);
 }
 
-// ---- stages and programs ----------------------------------------------------------------------
-
-void Controller::begin_stage(Stage s) {
-  timeline_.begin_stage(s);
+void Controller::stage_begins(Stage s) {
   if (tracer_) {
     tracer_->value(kTracePhase, now(), static_cast<uint64_t>(td3::phase_of(s)) + 1);
     tracer_->value(kTraceStage, now(), static_cast<uint64_t>(s) + 1);
   }
 }
 
-void Controller::close_stage() {
-  timeline_.close_stage();
+void Controller::stage_ends() {
   if (tracer_) {
     tracer_->value(kTracePhase, now(), 0);
     tracer_->value(kTraceStage, now(), 0);
@@ -172,23 +183,6 @@ void Controller::sync() {
   const sc_time ahead = clock_.time(local_);
   local_ = 0;
   wait(ahead);
-}
-
-void Controller::run(const td3::Program& program) {
-  struct Issue {
-    Controller& c;
-    void operator()(Stage s) const {
-      c.close_stage();
-      if (c.training_ && !c.serving_decision_) c.serve_decision_before(s);
-      c.begin_stage(s);
-    }
-    void operator()(const td3::GemmOp& g) const { c.timeline_.gemm(g); }
-    void operator()(const td3::LossOp& l) const { c.timeline_.loss(l.fp); }
-    void operator()(const td3::UpdateOp& u) const { c.timeline_.update(u.fp); }
-    void operator()(const td3::NoiseOp& n) const { c.timeline_.noise(n); }
-    void operator()(const td3::SampleOp& s) const { c.timeline_.sample(s); }
-  };
-  for (const td3::Op& op : program) std::visit(Issue{*this}, op);
 }
 
 // ---- the host's side ----------------------------------------------------------------------
@@ -204,7 +198,7 @@ void Controller::b_transport(tlm::tlm_generic_payload& trans, sc_time& delay) {
   const size_t act_bytes = static_cast<size_t>(datapath_.act_dim()) * sizeof(float);
   const size_t transition_bytes =
       static_cast<size_t>(kWord * td3::transition_words(datapath_.obs_dim(), datapath_.act_dim()));
-  const bool posted = flow_ == Flow::overlapped;
+  const bool posted = flow() == Flow::overlapped;
   trans.set_response_status(tlm::TLM_OK_RESPONSE);
 
   using Kind = Command::Kind;
@@ -279,10 +273,10 @@ void Controller::execute(Command& c) {
       decide(c, false);
       break;
     case Command::Kind::store:
-      store(c);
+      sequencer_.store(c.data);
       break;
     case Command::Kind::train:
-      train();
+      sequencer_.train([this](Stage next) { serve_decision_before(next); });
       break;
     case Command::Kind::fence:
       break;
@@ -291,52 +285,12 @@ void Controller::execute(Command& c) {
 }
 
 void Controller::decide(Command& c, bool within_training) {
-  const size_t obs_bytes = c.data.size() * sizeof(float);
-  begin_stage(Stage::decision);
-  timeline_.advance(memory(Unit::intermediate_buffer, true, static_cast<int64_t>(obs_bytes), 0));
-  close_stage();
-  serving_decision_ = true;
   std::vector<float> a;
-  run(datapath_.decide(c.data, c.kind == Command::Kind::random, a));
-  close_stage();
-  serving_decision_ = false;
-  if (!within_training) {
-    timeline_.drain();
-  }
+  sequencer_.decide(c.data, c.kind == Command::Kind::random, a, within_training);
   std::memcpy(c.reply, a.data(), a.size() * sizeof(float));
 }
 
-void Controller::store(const Command& c) {
-  begin_stage(Stage::store);
-  const int64_t bytes = static_cast<int64_t>(c.data.size() * sizeof(float));
-  if (tracer_) tracer_->value(kTraceHbmBytes, now(), static_cast<uint64_t>(bytes));
-  tlm::tlm_generic_payload& p = memory_payload_;
-  p.set_command(tlm::TLM_WRITE_COMMAND);
-  p.set_address(HbmReplayBuffer::kTransitionAddress);
-  p.set_data_ptr(reinterpret_cast<unsigned char*>(const_cast<float*>(c.data.data())));
-  p.set_data_length(static_cast<unsigned int>(bytes));
-  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  const uint64_t cycles = transport(Unit::hbm_replay_buffer, p, 0);
-  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
-    throw std::runtime_error("controller: the HBM replay buffer refused a transition");
-  }
-  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
-  timeline_.advance(cycles);
-  close_stage();
-}
-
-void Controller::train() {
-  training_ = true;
-  updates_actor_ = datapath_.next_train_updates_actor();
-  run(datapath_.train());
-  close_stage();
-  training_ = false;
-  timeline_.drain();
-  timeline_.advance(0);
-}
-
-void Controller::serve_decision_before(Stage next) {
-  if (flow_ != Flow::overlapped || !td3::policy_settled(next, updates_actor_)) return;
+void Controller::serve_decision_before(Stage /*next*/) {
   sync();  // the host's requests up to now have arrived
   // ... and those that arrive at this very instant too: the host's process may be woken at the
   // same time as this one, and a delta cycle lets it post first, whatever order the kernel

@@ -1,18 +1,16 @@
 #pragma once
-// controller: the accelerator's sequencer (paper Fig. 3), an SC_THREAD fed by a queue of host
-// commands (decide, store, train, fence) that arrive through its PCIe-facing target socket. For a
-// decision or a training iteration it asks its Datapath (td3/program.h) for the command's program
-// (the golden agent computes it and records its ops, or, timing only, the config gives them) and
-// feeds that program to its Timeline (timeline.h, plain C++), which decides when each op starts:
-// the fork and join of the twin heads, the layerwise weight update, buffer liveness. The
-// controller is the timeline's UnitPort: each transaction the timeline asks for goes as the op's
-// descriptor to the unit that owns it, over one initiator socket per unit (`units`, bound in a
-// loop by the top): a GEMM to the systolic array with its operands' fp32→BFP conversion and
-// buffer traffic, the loss to the loss unit, optimizer steps and the target update to the WUU,
-// random numbers to the LFSR unit, the batch from HBM. The thread keeps a local time offset
-// (loosely timed) and waits it out at every stage boundary and at the end of every command, so
-// the host, a second process, sees the accelerator's time; where the two processes meet it
-// uses SystemC's events (a command queue, `arrived_` and `done_`).
+// controller: the accelerator's sequencer (paper Fig. 3) in SystemC, an SC_THREAD fed by a queue
+// of host commands (decide, store, train, fence) that arrive through its PCIe-facing target
+// socket. What it does with each command is its Sequencer's (sequencer.h, plain C++: the program
+// of each command fed to the timeline); the controller is the Sequencer's port, so each
+// transaction the timeline asks for goes as the op's descriptor to the unit that owns it, over one
+// initiator socket per unit (`units`, bound in a loop by the top): a GEMM to the systolic array
+// with its operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit, optimizer
+// steps and the target update to the WUU, random numbers to the LFSR unit, the batch from HBM.
+// The thread keeps a local time offset (loosely timed) and waits it out at every boundary where a
+// decision may be served and at the end of every command, so the host, a second process, sees
+// the accelerator's time; where the two processes meet it uses SystemC's events (a command
+// queue, `arrived_` and `done_`).
 //
 // Flow (hw.flow):
 //  - sequential (the paper's): every host request blocks until the controller has done it, so
@@ -22,9 +20,7 @@
 //    where td3::policy_settled says the actor has its final weights for the iteration. So the
 //    host's MuJoCo step and the PCIe transfers of step t+1 run beside the training of step t
 //    whenever that iteration leaves the actor alone (policy_delay − 1 of every policy_delay
-//    iterations), and beside its target update otherwise. The agent computes a command whole
-//    when the controller takes it, so it computes the same numbers, in the same order, in both
-//    flows: the decision sees the actor it would see after the iteration.
+//    iterations), and beside its target update otherwise.
 //
 // Weight update (hw.weight_update): after_backprop (the paper's Fig. 3: the WUU steps a network
 // in its own stage, after the whole BP) or layerwise (timeline.h); the agent computes the same
@@ -53,6 +49,7 @@
 #include "modules/clock.h"
 #include "modules/costs.h"
 #include "modules/params.h"
+#include "modules/sequencer.h"
 #include "modules/timeline.h"
 #include "modules/tracer.h"
 #include "modules/unit.h"
@@ -79,7 +76,7 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
-class Controller : public sc_core::sc_module, public Accounted, private UnitPort {
+class Controller : public sc_core::sc_module, private Sequencer::Port {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
                             kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
@@ -94,25 +91,14 @@ class Controller : public sc_core::sc_module, public Accounted, private UnitPort
              Tracer* tracer, bool parallel_heads = false, Flow flow = Flow::sequential,
              WeightUpdate weight_update = WeightUpdate::after_backprop);
 
-  Flow flow() const { return flow_; }
+  Flow flow() const { return sequencer_.flow(); }
   bool idle() const { return queue_.empty() && running_ == 0; }
-
-  // Accelerator cycles spent in each stage since the start (or the restored checkpoint).
+  // What the controller does with each command, its stage cycles and its accounting.
+  Sequencer& sequencer() { return sequencer_; }
+  const Sequencer& sequencer() const { return sequencer_; }
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const {
-    return timeline_.stage_cycles();
+    return sequencer_.stage_cycles();
   }
-  void restore_stage_cycles(const std::array<uint64_t, td3::kStageCount>& c) {
-    timeline_.restore_stage_cycles(c);
-  }
-
-  // Accounted: busy while a stage runs (the cycles of stage_cycles()); its FFs and LUTs; no
-  // energy of its own (its sequencing is in the static power).
-  Resources resources(const Costing& k) const override {
-    return {k.resources.controller_ff, k.resources.controller_lut, 0, 0};
-  }
-  double energy_pj(const Counts&, const Costing&) const override { return 0.0; }
-  UnitStats& stats() override { return stats_; }
-  const UnitStats& stats() const override { return stats_; }
 
  private:
   struct Command {
@@ -135,21 +121,14 @@ class Controller : public sc_core::sc_module, public Accounted, private UnitPort
   void serve();
   void execute(Command& c);
   void decide(Command& c, bool within_training);
-  void store(const Command& c);
-  void train();
   void complete(const Command& c);
-  // At a stage boundary of a training iteration: serves the first queued decision when no train
-  // request is queued before it and the actor is settled for stage `next`.
+  // At a stage boundary of a training iteration where the actor is settled: serves the first
+  // queued decision when no train request is queued before it.
   void serve_decision_before(td3::Stage next);
 
-  // A command's program, op by op: each op to the timeline, which places it; at each stage
-  // boundary of a training iteration, a decision may be served (overlapped flow).
-  void run(const td3::Program& program);
-  void begin_stage(td3::Stage s);
-  void close_stage();
-
-  // UnitPort: one transaction to a unit, starting `offset` cycles after the present; returns its
-  // cycles (and traces the unit busy for them). send: the op payload, which the unit must accept.
+  // Sequencer::Port: one transaction to a unit, starting `offset` cycles after the present;
+  // returns its cycles (and traces the unit busy for them). send: the op payload, which the unit
+  // must accept.
   uint64_t gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) override;
   uint64_t convert(int64_t elements, uint64_t offset) override;
   uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset) override;
@@ -158,8 +137,11 @@ class Controller : public sc_core::sc_module, public Accounted, private UnitPort
   // A buffer access of `bytes` (null data: unit_protocol.h) and what it does to occupancy.
   uint64_t memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
                   const Occupancy& occupancy = {}) override;
+  uint64_t store(const std::vector<float>& transition) override;
   void op_begins(OpCode code, uint64_t offset) override;
   void advanced(uint64_t cycles, int stage) override;  // the thread's local time moves on
+  void stage_begins(td3::Stage s) override;
+  void stage_ends() override;
   uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
   uint64_t send(Unit u, uint64_t offset = 0);
   void sync();                   // the kernel's time catches up with the local time
@@ -168,12 +150,10 @@ class Controller : public sc_core::sc_module, public Accounted, private UnitPort
   td3::Datapath& datapath_;
   ClockDomain clock_;
   Tracer* tracer_;
-  Flow flow_;
   OpPayload op_;
   tlm::tlm_generic_payload memory_payload_;
   std::unique_ptr<OccupancyExtension> occupancy_ = std::make_unique<OccupancyExtension>();
   std::vector<float> state_;  // the kState register
-  UnitStats stats_;
 
   std::deque<Command> queue_;
   sc_core::sc_event arrived_, done_;
@@ -183,8 +163,7 @@ class Controller : public sc_core::sc_module, public Accounted, private UnitPort
   std::exception_ptr error_;               // what stopped the controller's thread
 
   uint64_t local_ = 0;  // cycles the thread is ahead of the kernel
-  bool training_ = false, updates_actor_ = false, serving_decision_ = false;
-  Timeline timeline_;  // the schedule: when each op starts (timeline.h)
+  Sequencer sequencer_;
 };
 
 }  // namespace td3sim::modules

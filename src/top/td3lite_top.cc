@@ -93,7 +93,7 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
   }
   pcie_.socket.bind(controller_.host);
   accounted_.push_back({pcie_.basename(), &pcie_});
-  accounted_.push_back({controller_.basename(), &controller_});
+  accounted_.push_back({controller_.basename(), &controller_.sequencer()});
   counts_at_mark_.resize(accounted_.size());
   training_counts_.resize(accounted_.size());
 
@@ -330,7 +330,7 @@ json Td3liteTop::save() const {
 void Td3liteTop::restore(const json& j) {
   // at(), not []: a const json has no value for a missing key, and a crafted checkpoint may lack
   // one (the trainer reports what at() throws).
-  controller_.restore_stage_cycles(j.at("stage_cycles"));
+  controller_.sequencer().restore_stage_cycles(j.at("stage_cycles"));
   training_total_.stage_cycles = j.at("training_stage_cycles");
   training_total_.host_ps = j.at("training_host_ps");
   training_total_.pcie_ps = j.at("training_pcie_ps");
@@ -349,12 +349,12 @@ void Td3liteTop::restore(const json& j) {
   pcie_.restore_link_ps(j.at("pcie_ps"));
   using Named = std::map<std::string, uint64_t>;
   for (size_t u = 0; u < accounted_.size(); ++u) {
-    const bool controller = accounted_[u].unit == &controller_;
+    const bool controller = accounted_[u].unit == &controller_.sequencer();
     if (controller && !j.at("units").contains(accounted_[u].name)) {
       // Checkpoints from before the controller was accounted: its busy cycles are its stages'.
       uint64_t busy = 0;
       for (uint64_t c : controller_.stage_cycles()) busy += c;
-      controller_.stats().restore(busy, {});
+      controller_.sequencer().stats().restore(busy, {});
       continue;
     }
     const json& saved = j.at("units").at(accounted_[u].name);
