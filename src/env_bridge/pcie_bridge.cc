@@ -6,37 +6,18 @@
 
 namespace td3sim::env {
 
-double pcie_bandwidth(const PcieConfig& c) {
-  static const double gigatransfers[] = {2.5, 5.0, 8.0, 16.0, 32.0};
-  if (c.generation < 1 || c.generation > 5) {
-    throw std::invalid_argument("pcie.generation must be 1..5");
-  }
-  const double encoding = c.generation <= 2 ? 8.0 / 10.0 : 128.0 / 130.0;
-  return gigatransfers[c.generation - 1] * 1e9 * encoding / 8.0 * c.lanes * c.efficiency;
-}
-
-PcieBridge::PcieBridge(sc_core::sc_module_name name, const PcieConfig& config,
-                       modules::Tracer* tracer, int trace_unit, int trace_bytes)
+PcieBridge::PcieBridge(sc_core::sc_module_name name, PcieLink& link, modules::Tracer* tracer,
+                       int trace_unit, int trace_bytes)
     : sc_module(name),
-      config_(config),
-      bandwidth_(pcie_bandwidth(config)),
+      link_(link),
       tracer_(tracer),
       trace_unit_(trace_unit),
       trace_bytes_(trace_bytes) {}
 
-uint64_t PcieBridge::transfer_ps(int64_t bytes) const {
-  return static_cast<uint64_t>(
-      std::llround(config_.latency_ns * 1e3 + static_cast<double>(bytes) * 1e12 / bandwidth_));
-}
-
 void PcieBridge::cross(size_t bytes, sc_core::sc_time& delay) {
-  const uint64_t ps = transfer_ps(static_cast<int64_t>(bytes));
+  const uint64_t ps = link_.transfer(static_cast<int64_t>(bytes));
   const sc_core::sc_time start = sc_core::sc_time_stamp() + delay;
   delay += sc_core::sc_time::from_value(ps);
-  link_ps_ += ps;
-  stats_.busy(ps);
-  stats_.count(modules::Counter::bytes, bytes);
-  stats_.count(modules::Counter::transfers, 1);
   if (tracer_) {
     tracer_->busy(trace_unit_, start, start + sc_core::sc_time::from_value(ps));
     tracer_->value(trace_bytes_, start, bytes);

@@ -1,6 +1,6 @@
 #pragma once
 // The PCIe link's parameters (configs/hw/*.yaml, key pcie) and its payload bandwidth; plain C++,
-// so the config layer needs no SystemC. The link's model is pcie_bridge.h.
+// so the config layer needs no SystemC. The link's model is pcie_link.h.
 
 namespace td3sim::env {
 

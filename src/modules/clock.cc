@@ -1,4 +1,4 @@
-#include "modules/clock.h"
+#include "modules/kernel_clock.h"
 
 #include <stdexcept>
 

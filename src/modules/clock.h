@@ -1,12 +1,12 @@
 #pragma once
-// A clock domain. Cycles (uint64) are the truth; sc_time appears only at module boundaries. The
-// kernel's resolution is 1 ps, so the 160 MHz period is exactly 6250 ps; a frequency whose period
-// is not a whole number of picoseconds (300 MHz) gets the nearest one for sc_time, while every
-// reported duration is computed from the cycle counts and the exact frequency.
+// A clock domain. Cycles (uint64) are the truth; time in picoseconds (the SystemC kernel's
+// resolution, kernel_clock.h) appears only at module boundaries, so the 160 MHz period is exactly
+// 6250 ps; a frequency whose period is not a whole number of picoseconds (300 MHz) gets the
+// nearest one for that time, while every reported duration is computed from the cycle counts and
+// the exact frequency. Plain C++: the plain engine (accelerator/engine.h) keeps time with it too.
 
 #include <cmath>
 #include <cstdint>
-#include <systemc>
 
 namespace td3sim::modules {
 
@@ -17,12 +17,7 @@ class ClockDomain {
 
   double mhz() const { return mhz_; }
   uint64_t period_ps() const { return period_ps_; }
-  sc_core::sc_time period() const { return time(1); }
-  sc_core::sc_time time(uint64_t cycles) const {
-    return sc_core::sc_time::from_value(cycles * period_ps_);
-  }
-  // Whole cycles in t (t is a multiple of the period when it was made by time()).
-  uint64_t cycles(const sc_core::sc_time& t) const { return t.value() / period_ps_; }
+  uint64_t ps(uint64_t cycles) const { return cycles * period_ps_; }  // at the period above
   // The conversions between cycles and seconds (and the host's picoseconds), all here.
   double seconds(uint64_t cycles) const { return static_cast<double>(cycles) / (mhz_ * 1e6); }
   double seconds(double cycles) const { return cycles / (mhz_ * 1e6); }
@@ -34,8 +29,5 @@ class ClockDomain {
   double mhz_;
   uint64_t period_ps_;
 };
-
-// Throws unless the kernel's time resolution is SystemC's default, 1 ps.
-void check_picosecond_resolution();
 
 }  // namespace td3sim::modules

@@ -46,8 +46,8 @@
 #include <unordered_set>
 #include <vector>
 
-#include "modules/clock.h"
 #include "modules/costs.h"
+#include "modules/kernel_clock.h"
 #include "modules/params.h"
 #include "modules/sequencer.h"
 #include "modules/timeline.h"
@@ -148,7 +148,7 @@ class Controller : public sc_core::sc_module, private Sequencer::Port {
   sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
   td3::Datapath& datapath_;
-  ClockDomain clock_;
+  KernelClock clock_;
   Tracer* tracer_;
   OpPayload op_;
   tlm::tlm_generic_payload memory_payload_;

@@ -11,7 +11,7 @@
 #include <tlm_utils/simple_target_socket.h>
 #include <systemc>
 
-#include "modules/clock.h"
+#include "modules/kernel_clock.h"
 #include "modules/tracer.h"
 #include "modules/unit_model.h"
 #include "modules/unit_protocol.h"
@@ -32,7 +32,7 @@ class UnitModule : public sc_core::sc_module {
   unsigned int transport_dbg(tlm::tlm_generic_payload& trans);
 
   UnitModel& model_;
-  ClockDomain clock_;
+  KernelClock clock_;
   Tracer* tracer_;
   int trace_value_;
 };

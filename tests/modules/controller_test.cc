@@ -21,7 +21,7 @@ namespace {
 
 using sc_core::sc_time;
 
-const ClockDomain kClock(160.0);
+const KernelClock kClock(ClockDomain(160.0));
 
 // A unit that takes `cycles` for each op and records when what arrived.
 struct StubUnit : sc_core::sc_module {

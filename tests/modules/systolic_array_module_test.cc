@@ -35,7 +35,7 @@ TEST_P(ArrayModule, FastAndPeLevelAgreeBitForBitAndInCycles) {
   fast_config.shape = {s.rows, s.cols, s.double_buffer};
   ArrayConfig pe_config = fast_config;
   pe_config.pe_level = true;
-  const ClockDomain clock(160.0);
+  const KernelClock clock(ClockDomain(160.0));
   Testbench tb("tb", 2);
   Shelled<SystolicArray> fast(clock, "fast", fast_config), pe(clock, "pe", pe_config);
   tb.sockets[0].bind(fast.socket);
@@ -88,7 +88,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, ArrayModule,
 
 TEST(ArrayModuleTiming, PapersGemmTakes77312Cycles) {
   ArrayConfig config;  // one 16×16 array, no double buffering
-  const ClockDomain clock(160.0);
+  const KernelClock clock(ClockDomain(160.0));
   Testbench tb("tb", 1);
   Shelled<SystolicArray> array(clock, "array", config);
   tb.sockets[0].bind(array.socket);

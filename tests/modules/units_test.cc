@@ -24,7 +24,7 @@ using sc_core::sc_time;
 using testing_support::Shelled;
 using testing_support::Testbench;
 
-const ClockDomain kClock(160.0);
+const KernelClock kClock(ClockDomain(160.0));
 
 sc_time cycles(uint64_t n) {
   return sc_time::from_value(n * 6250);  // 160 MHz
@@ -254,10 +254,11 @@ TEST(Resources, PesTakeTheDspsTheirMantissasNeed) {
 TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
   env::PcieConfig config{3, 16, 1.0, 1000};
   EXPECT_NEAR(env::pcie_bandwidth(config), 8e9 * 128 / 130 / 8 * 16, 1.0);  // 15.75 GB/s
-  env::PcieBridge bridge("pcie", config);
-  EXPECT_EQ(bridge.transfer_ps(0), 1000000u);
+  env::PcieLink link(config);
+  env::PcieBridge bridge("pcie", link);
+  EXPECT_EQ(link.transfer_ps(0), 1000000u);
   const double bandwidth = 8e9 * 128 / 130 / 8 * 16;
-  EXPECT_NEAR(static_cast<double>(bridge.transfer_ps(1000000)), 1e6 + 1e6 / bandwidth * 1e12, 1.0);
+  EXPECT_NEAR(static_cast<double>(link.transfer_ps(1000000)), 1e6 + 1e6 / bandwidth * 1e12, 1.0);
   config.generation = 1;
   config.lanes = 1;
   EXPECT_NEAR(env::pcie_bandwidth(config), 2.5e9 * 0.8 / 8, 1e-3);  // 8b/10b
@@ -290,9 +291,9 @@ TEST(PcieBridge, ChargesLatencyPlusBytesOverBandwidthAroundTheTarget) {
   } host("host", bridge);
   sc_core::sc_start();
   EXPECT_EQ(target.seen.size(), 16u);
-  EXPECT_EQ(host.delay, sc_time::from_value(bridge.transfer_ps(16)) + cycles(10));
-  EXPECT_EQ(bridge.link_ps(), bridge.transfer_ps(16));
-  EXPECT_EQ(bridge.stats().action(modules::Counter::transfers), 1u);
+  EXPECT_EQ(host.delay, sc_time::from_value(link.transfer_ps(16)) + cycles(10));
+  EXPECT_EQ(link.link_ps(), link.transfer_ps(16));
+  EXPECT_EQ(link.stats().action(modules::Counter::transfers), 1u);
 }
 
 }  // namespace

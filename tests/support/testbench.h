@@ -7,7 +7,7 @@
 #include <systemc>
 #include <utility>
 
-#include "modules/clock.h"
+#include "modules/kernel_clock.h"
 #include "modules/unit_module.h"
 #include "modules/unit_protocol.h"
 

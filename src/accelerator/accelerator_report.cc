@@ -1,25 +1,31 @@
 // The accelerator's side of summary.json: FIPS, time by phase and by unit, utilisation, buffers,
-// resources and power, all built from the top's one list of units (Td3liteTop::accounted_).
-#include "top/td3lite_top.h"
+// resources and power, all built from the top's one list of units (Accelerator::accounted_).
+#include "accelerator/accelerator.h"
+
+#include <cstdio>
+
+#include "modules/bram_buffer.h"
+#include "modules/hbm_replay_buffer.h"
+#include "modules/systolic_array.h"
 
 namespace td3sim {
 
 using json = nlohmann::json;
 using modules::Unit;
 
-double Td3liteTop::fips() const {
+double Accelerator::fips() const {
   const double s = seconds(training_total_);
   return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
 }
 
-json Td3liteTop::report() const {
+json Accelerator::report() const {
   const double mhz = config_.hw.clock_mhz;
   const double n = static_cast<double>(std::max<int64_t>(training_iterations_, 1));
   json r;
   r["clock_mhz"] = mhz;
   r["training_iterations"] = training_iterations_;
   r["fips"] = fips();
-  r["flow"] = controller_.flow() == modules::Flow::overlapped ? "overlapped" : "sequential";
+  r["flow"] = overlapped() ? "overlapped" : "sequential";
   r["seconds_per_iteration"] = seconds(training_total_) / n;
   // The busy time of all phases, summed: the elapsed time in the sequential flow, more than it in
   // the overlapped one (the difference is the overlap).
@@ -27,7 +33,7 @@ json Td3liteTop::report() const {
   // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
   // when every cycle the model spends is accounted to a phase.
   r["all_iterations"] = {{"count", all_iterations_}, {"seconds", seconds(all_total_)}};
-  r["kernel_seconds"] = body_end_.to_seconds();
+  r["kernel_seconds"] = static_cast<double>(end_ps_) * 1e-12;
   json phases, stages;
   double total = 0;
   for (const auto& [name, cycles] : training_total_.phase_cycles(clock_)) {
@@ -51,7 +57,7 @@ json Td3liteTop::report() const {
   for (const Entry& e : accounted_) {
     json u;
     u["busy"] = e.unit->stats().busy_cycles();
-    u["busy_unit"] = e.unit == &pcie_ ? "ps" : "cycles";
+    u["busy_unit"] = e.unit == static_cast<const modules::Accounted*>(&pcie_) ? "ps" : "cycles";
     for (const auto& [action, count] : e.unit->stats().actions()) u["actions"][action] = count;
     units[e.name] = u;
   }
@@ -94,15 +100,15 @@ json Td3liteTop::report() const {
   return r;
 }
 
-numerics::NumberFormat Td3liteTop::pe_format() const {
+numerics::NumberFormat Accelerator::pe_format() const {
   return config_.td3.numerics.widest();
 }
 
-modules::Costing Td3liteTop::costing() const {
+modules::Costing Accelerator::costing() const {
   return {config_.hw.resources, config_.hw.energy, pe_format()};
 }
 
-json Td3liteTop::resources() const {
+json Accelerator::resources() const {
   const modules::Costing k = costing();
   std::vector<std::pair<std::string, modules::Resources>> parts;
   for (const Entry& e : accounted_) parts.emplace_back(e.name, e.unit->resources(k));
@@ -149,7 +155,7 @@ std::string design_misfit(const json& resources) {
          " of its capacity";
 }
 
-json Td3liteTop::power() const {
+json Accelerator::power() const {
   const modules::Costing k = costing();
   const modules::EnergyCosts& e = config_.hw.energy;
   const double seconds = this->seconds(training_total_);

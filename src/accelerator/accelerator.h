@@ -1,0 +1,136 @@
+#pragma once
+// accelerator: TD3lite as plain C++ (no SystemC): one model per entry of the unit table
+// (modules/units.h) built from a config, the PCIe link, and the accounting both drivers share.
+// A driver builds the controller's Sequencer over these units and attaches it:
+//  - the SystemC top (top/td3lite_top.h) reaches the models through TLM sockets and shells;
+//  - the plain engine (engine.h) calls them directly and keeps the host's time itself.
+// The driver tells the accelerator where each full iteration ends (end_iteration) and where a
+// fence completes, in its own time (picoseconds since the start); the accelerator splits each
+// iteration's time into busy time by phase (host, PCIe and the controller's stages) and counts
+// each unit's actions in the training iterations (the window of FIPS and power). Its report is
+// summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, buffers, HBM,
+// resources and power, all built from one list of accounted parts found by name.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "config/config.h"
+#include "env_bridge/pcie_link.h"
+#include "modules/clock.h"
+#include "modules/sequencer.h"
+#include "modules/unit_model.h"
+#include "modules/units.h"
+#include "td3/program.h"
+
+namespace td3sim {
+
+// Time of one or more full iterations, by phase. Accelerator stages in cycles of its clock,
+// the host and the link in picoseconds.
+struct IterationTime {
+  std::array<uint64_t, td3::kStageCount> stage_cycles{};
+  uint64_t host_ps = 0, pcie_ps = 0;
+  uint64_t elapsed_ps = 0;  // in the driver's time, from the end of the previous iteration
+
+  uint64_t accelerator_cycles() const;
+  // The busy time of every phase, summed (the elapsed time when the phases do not overlap,
+  // computed at the exact clock frequency).
+  double busy_seconds(const modules::ClockDomain& clock) const;
+  double elapsed_seconds() const { return static_cast<double>(elapsed_ps) * 1e-12; }
+  // Cycles by reporting phase: host, pcie, then td3::Phase (host and PCIe converted at the
+  // accelerator clock, so every phase is in one unit).
+  std::vector<std::pair<std::string, double>> phase_cycles(const modules::ClockDomain& clock) const;
+  static std::vector<std::string> phase_names();  // the order of phase_cycles
+  IterationTime& operator+=(const IterationTime& o);
+};
+
+// "the design does not fit the <device>: lut 319% of its capacity" for the accelerator's
+// resources (its report's "resources") when they do not fit; "" when they do.
+std::string design_misfit(const nlohmann::json& resources);
+
+class Accelerator {
+ public:
+  // `datapath`: what the accelerator computes (the golden agent, or nothing: timing only). The
+  // weight buffer holds every network and the optimizer's state of the trained ones.
+  Accelerator(const Config& config, td3::Datapath& datapath);
+
+  const Config& config() const { return config_; }
+  const modules::ClockDomain& clock() const { return clock_; }
+  bool overlapped() const { return config_.hw.flow == modules::Flow::overlapped; }
+  modules::UnitModel& unit(modules::Unit u) { return *units_[static_cast<size_t>(index(u))]; }
+  template <class U>
+  U& unit(modules::Unit u) const {
+    return static_cast<U&>(*units_[static_cast<size_t>(index(u))]);
+  }
+  env::PcieLink& pcie() { return pcie_; }
+  // The driver's controller: accounted as `controller`; its stage cycles are the iterations'
+  // accelerator time. Called once, before the first iteration.
+  void attach(modules::Sequencer& controller);
+
+  // The host's side, in the driver's time. A MuJoCo step that took `measured_seconds` here: its
+  // modelled picoseconds (hw.host.step_time: env.host_step_us, or the measured time), counted.
+  // The end of a full iteration (`trained`: it trained; its time and actions count for FIPS and
+  // power); a fence completed (its time joins the last iteration's); the driver's end (the
+  // report's kernel_seconds).
+  uint64_t host_step(double measured_seconds);
+  void end_iteration(bool trained, uint64_t now_ps);
+  void fence(uint64_t now_ps);
+  void finish(uint64_t now_ps) { end_ps_ = now_ps; }
+
+  // The seconds an IterationTime counts for in this flow: the busy sum (sequential) or the
+  // elapsed time (overlapped).
+  double seconds(const IterationTime& t) const;
+  const IterationTime& training_total() const { return training_total_; }
+  int64_t training_iterations() const { return training_iterations_; }
+  const IterationTime& last_iteration() const { return last_; }
+  double fips() const;
+  // summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, traffic.
+  nlohmann::json report() const;
+  // FF, LUT, BRAM36 and DSP per module, the shell, the total and the device's capacity.
+  nlohmann::json resources() const;
+  // Static plus each module's energy per action × its actions in the training iterations over
+  // their time (the window of fips(); random start steps are outside it), in W, and FIPS per W.
+  nlohmann::json power() const;
+  // The format of the array's PEs: the widest of the three GEMMs' (fp32 if any is fp32).
+  numerics::NumberFormat pe_format() const;
+  // Counters for checkpoints, and their restore on --resume (the next iteration starts at
+  // `now_ps`).
+  nlohmann::json save() const;
+  void restore(const nlohmann::json& j, uint64_t now_ps);
+
+ private:
+  std::unique_ptr<modules::UnitModel> make_unit(modules::Unit u, td3::Datapath& datapath) const;
+  modules::Costing costing() const;
+  IterationTime since_mark(uint64_t now_ps);  // the time since the mark; moves the mark
+  void add_actions_since_mark(bool training);
+  size_t accounted_index(const std::string& name) const;
+
+  Config config_;
+  modules::ClockDomain clock_;
+  std::array<std::unique_ptr<modules::UnitModel>, modules::kUnitCount> units_;
+  env::PcieLink pcie_;
+  modules::Sequencer* controller_ = nullptr;
+
+  // Everything that counts, by name: the units (modules::Unit's order), the PCIe link and the
+  // controller; the one list that the report, the resources, the power and checkpoints are built
+  // from.
+  struct Entry {
+    std::string name;
+    modules::Accounted* unit;
+  };
+  std::vector<Entry> accounted_;
+  // The counters at the end of the previous iteration (or fence): each iteration counts what
+  // happened since. Each unit's counts at the mark, and summed over the training iterations.
+  std::array<uint64_t, td3::kStageCount> stages_at_mark_{};
+  uint64_t pcie_at_mark_ = 0, host_ps_ = 0, host_at_mark_ = 0, time_at_mark_ = 0, end_ps_ = 0;
+  bool last_trained_ = false;
+  std::vector<modules::Counts> counts_at_mark_, training_counts_;
+  IterationTime last_, training_total_, all_total_;
+  int64_t training_iterations_ = 0, all_iterations_ = 0;
+};
+
+}  // namespace td3sim
