@@ -119,6 +119,9 @@ int run(int argc, char** argv) {
   estimate_cmd->add_flag("--timing-only", estimate_run.timing_only,
                          "time the same schedule with no training math and no MuJoCo (the host "
                          "step takes env.host_step_us): the same cycles, FIPS, resources, power");
+  add_choice(*estimate_cmd, "--engine", estimate_run.engine, {"systemc", "plain"},
+             "systemc: the SystemC model; plain: the same units and schedule timed without the "
+             "SystemC kernel (the same report, far faster; no trace)");
   estimate_options.add_key(*estimate_cmd, "--seed", "seed", "seed of every random stream");
   estimate_cmd->add_flag("--json", as_json, "print the whole report as JSON");
 

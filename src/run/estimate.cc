@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "accelerator/engine.h"
 #include "env_bridge/host_loop.h"
 #include "run/train.h"
 #include "run/trainer.h"
@@ -56,6 +57,16 @@ json estimate(const Config& config, const EstimateOptions& options) {
         "estimate --timing-only: --cpu-iterations times this machine's golden agent, which the "
         "timing-only mode does not run (allowed: one of the two)");
   }
+  if (options.engine != "systemc" && options.engine != "plain") {
+    throw ConfigError("estimate: unknown engine '" + options.engine +
+                      "' (allowed: systemc, plain)");
+  }
+  const bool plain = options.engine == "plain";
+  if (plain && config.trace.enabled) {
+    throw ConfigError(
+        "estimate --engine plain: trace.enabled needs the SystemC kernel's time, which the plain "
+        "engine does not keep (allowed: --engine systemc, or trace.enabled=false)");
+  }
   if (!options.timing_only) check_memory(config);
   Config c = config;
   c.td3.start_steps = static_cast<int>(options.fill);
@@ -71,21 +82,32 @@ json estimate(const Config& config, const EstimateOptions& options) {
         std::make_unique<td3::Agent>(c.td3, spec.obs_dim, spec.act_dim, max_action(*env), c.seed);
     datapath = std::make_unique<td3::AgentDatapath>(*agent);
   }
-  Td3liteTop top("td3lite", c, *datapath, trace_path(c, "traces/estimate.vcd"));
-  top.run([&] {
+  // The host loop, through the SystemC top or the plain engine.
+  auto body = [&](env::AgentPort& port) {
     if (options.timing_only) {
       const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
       fill_and_train(
-          no_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), top, options.fill,
+          no_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), port, options.fill,
           options.iterations);
     } else {
       fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
-                     [&] { return env->reset(); }, to_float(env->reset(c.seed)), top, options.fill,
+                     [&] { return env->reset(); }, to_float(env->reset(c.seed)), port, options.fill,
                      options.iterations);
     }
-    top.fence();
-  });
-  json r = top.report();
+    port.fence();
+  };
+  json r;
+  if (plain) {
+    Engine engine(c, *datapath);
+    body(engine);
+    engine.finish();
+    r = engine.accelerator().report();
+  } else {
+    Td3liteTop top("td3lite", c, *datapath, trace_path(c, "traces/estimate.vcd"));
+    top.run([&] { body(top); });
+    r = top.report();
+  }
+  r["engine"] = options.engine;
   r["timing_only"] = options.timing_only;
   if (options.cpu_iterations > 0) {
     const double cpu_fips = cpu_baseline_fips(config, options.fill, options.cpu_iterations);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "config/config.h"
 
@@ -14,6 +15,9 @@ struct EstimateOptions {
   int64_t fill = 1000;         // random start steps into the replay buffer
   int64_t cpu_iterations = 0;  // > 0: this machine's baseline too (cpu_baseline_fips)
   bool timing_only = false;    // no math and no MuJoCo: the same schedule, timed
+  // systemc: the SystemC model; plain: the same models timed by the plain engine
+  // (accelerator/engine.h), with no SystemC kernel and no trace.
+  std::string engine = "systemc";
 };
 
 // `td3sim estimate`: `fill` random steps into the replay buffer, then `iterations` full
@@ -22,8 +26,9 @@ struct EstimateOptions {
 // run and MuJoCo steps; timing only, the controller times the programs td3/program.h derives
 // from the config and the host charges env.host_step_us per step: the same cycles, FIPS,
 // resources and power (tests/cli/timing_only_test.cc), with no training math at all. With
-// cpu_iterations > 0 it adds this machine's baseline and the modelled speed-up over it. Writes
-// nothing except a trace when config.trace asks for one.
+// cpu_iterations > 0 it adds this machine's baseline and the modelled speed-up over it. The plain
+// engine gives the same report (tests/cli/engine_test.cc) but for a trace. Writes nothing except
+// a trace when config.trace asks for one.
 nlohmann::json estimate(const Config& config, const EstimateOptions& options);
 
 // This machine's FIPS for the paper's CPU baseline: td3sim's golden agent in fp32 with separate

@@ -1,0 +1,62 @@
+// The plain engine's speed (Google Benchmark): one design's estimate per iteration, as the
+// design-space exploration evaluates it: `td3sim estimate --timing-only --engine plain` in
+// process (the config composed once, then the timing-only datapath, the units' models, the
+// sequencer and the host loop for `fill` random steps and `iterations` training iterations, and
+// the report), on Hopper, for the shipped U50 designs. Its `designs/s` counter divides by CPU
+// time; bench/README.md gives the figures, beside the SystemC model's (bench/timing_only.sh).
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "run/estimate.h"
+
+namespace {
+
+const char* const kDesigns[] = {"td3_ori", "ts1", "bfp24", "bfp12", "td3lite"};
+const char* const kVariants[] = {"td3_ori", "ts1", "bfp24", "bfp12", "bfp12_ts1"};
+
+td3sim::Config design(int d) {
+  const std::string root = TD3SIM_CONFIGS;
+  td3sim::Includes includes;
+  includes.env = root + "/envs/hopper.yaml";
+  includes.hw = root + "/hw/u50/" + kDesigns[d] + ".yaml";
+  includes.td3 = root + "/td3/" + kVariants[d] + ".yaml";
+  return td3sim::load_config(root + "/default.yaml", {}, includes);
+}
+
+void BM_PlainEngineEstimate(benchmark::State& state) {
+  const td3sim::Config config = design(static_cast<int>(state.range(0)));
+  td3sim::EstimateOptions options;
+  options.timing_only = true;
+  options.engine = "plain";
+  options.fill = state.range(1);
+  options.iterations = state.range(2);
+  double fips = 0;
+  for (auto _ : state) {
+    const nlohmann::json r = td3sim::estimate(config, options);
+    fips = r["fips"].get<double>();
+    benchmark::ClobberMemory();  // (DoNotOptimize on a double passes it through a GPR)
+  }
+  state.SetLabel(std::string(kDesigns[state.range(0)]) + " fips=" + std::to_string(fips));
+  state.counters["designs/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+// fill 256 (the batch) and 20 training iterations (bench/timing_only.sh's), and the DSE's
+// shortest exact window: 2 iterations (one of each kind at policy_delay 2) after a fill of 256.
+BENCHMARK(BM_PlainEngineEstimate)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {256}, {20, 2}})
+    ->ArgNames({"design", "fill", "iterations"})
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+// td3sim_run links SystemC (for the SystemC engine), whose library wants an sc_main; the plain
+// engine never starts the kernel.
+extern "C" int sc_main(int, char**) {
+  return 0;
+}
+
+BENCHMARK_MAIN();

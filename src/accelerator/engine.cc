@@ -1,0 +1,208 @@
+#include "accelerator/engine.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "modules/hbm_replay_buffer.h"
+
+namespace td3sim {
+
+using modules::Unit;
+
+Engine::Engine(const Config& config, td3::Datapath& datapath)
+    : datapath_(datapath),
+      accelerator_(config, datapath),
+      sequencer_(*this, datapath, config.hw.array.split == modules::Split::heads, config.hw.flow,
+                 config.hw.weight_update) {
+  accelerator_.attach(sequencer_);
+}
+
+// ---- the controller's time -----------------------------------------------------------------
+
+uint64_t Engine::controller_ps() const {
+  return base_ps_ + accelerator_.clock().ps(sequencer_.now() - base_cycles_);
+}
+
+void Engine::take(uint64_t arrival_ps) {
+  if (arrival_ps > controller_ps()) {  // idle until it arrives
+    base_ps_ = arrival_ps;
+    base_cycles_ = sequencer_.now();
+  }
+}
+
+void Engine::run_posted(const std::vector<float>* state, bool random, std::vector<float>* action,
+                        uint64_t arrival_ps, bool& served) {
+  while (!posted_.empty()) {
+    Posted p = std::move(posted_.front());
+    posted_.pop_front();
+    take(p.arrival_ps);
+    if (!p.train) {
+      sequencer_.store(p.transition);
+      continue;
+    }
+    sequencer_.train([&](td3::Stage) {
+      // A decision the host has asked for by now (and no train request before it: the host
+      // asks for one only after its last train request) is served here.
+      if (state && !served && arrival_ps <= controller_ps()) {
+        sequencer_.decide(*state, random, *action, true);
+        served = true;
+        reply_ps_ = controller_ps();
+      }
+    });
+  }
+}
+
+// ---- the host's side -------------------------------------------------------------------------
+
+void Engine::begin_iteration(int64_t /*step*/) {
+  trained_ = false;
+}
+
+std::vector<float> Engine::decide(const std::vector<float>& obs, bool random) {
+  host_ps_ += accelerator_.pcie().transfer(static_cast<int64_t>(obs.size() * sizeof(float)));
+  std::vector<float> a;
+  bool served = false;
+  run_posted(&obs, random, &a, host_ps_, served);
+  if (!served) {
+    take(host_ps_);
+    sequencer_.decide(obs, random, a, false);
+    reply_ps_ = controller_ps();
+  }
+  host_ps_ =
+      reply_ps_ + accelerator_.pcie().transfer(static_cast<int64_t>(a.size() * sizeof(float)));
+  return a;
+}
+
+void Engine::host_step(double measured_seconds) {
+  host_ps_ += accelerator_.host_step(measured_seconds);
+}
+
+void Engine::store(const std::vector<float>& s, const std::vector<float>& a, float r,
+                   const std::vector<float>& s2, bool terminated) {
+  Posted p;
+  p.transition = td3::pack_transition(s, a, r, s2, terminated);
+  host_ps_ +=
+      accelerator_.pcie().transfer(static_cast<int64_t>(p.transition.size() * sizeof(float)));
+  p.arrival_ps = host_ps_;
+  if (accelerator_.overlapped()) {
+    posted_.push_back(std::move(p));
+    unfenced_ = true;
+    return;
+  }
+  take(p.arrival_ps);
+  sequencer_.store(p.transition);
+  host_ps_ = controller_ps();
+}
+
+void Engine::train() {
+  host_ps_ += accelerator_.pcie().transfer(sizeof(uint32_t));
+  trained_ = true;
+  if (accelerator_.overlapped()) {
+    Posted p;
+    p.train = true;
+    p.arrival_ps = host_ps_;
+    posted_.push_back(std::move(p));
+    unfenced_ = true;
+    return;
+  }
+  take(host_ps_);
+  sequencer_.train();
+  host_ps_ = controller_ps();
+}
+
+void Engine::end_iteration() {
+  // A posted store ahead of any train request needs nothing the host has yet to send: the
+  // controller does it at once (as the SystemC controller, idle or not, would before the host's
+  // next request), so an iteration's end counts its store.
+  while (!posted_.empty() && !posted_.front().train) {
+    Posted& p = posted_.front();
+    take(p.arrival_ps);
+    sequencer_.store(p.transition);
+    posted_.pop_front();
+  }
+  accelerator_.end_iteration(trained_, host_ps_);
+}
+
+void Engine::fence() {
+  if (accelerator_.overlapped() && unfenced_) {
+    unfenced_ = false;
+    bool served = false;
+    run_posted(nullptr, false, nullptr, host_ps_, served);
+    take(host_ps_);  // the fence itself, done when everything before it is
+    host_ps_ = controller_ps() + accelerator_.pcie().transfer(sizeof(uint32_t));
+  }
+  accelerator_.fence(host_ps_);
+}
+
+// ---- the units, directly ---------------------------------------------------------------------
+
+uint64_t Engine::op(Unit u, modules::OpRequest& r) {
+  uint64_t cycles = 0;
+  if (accelerator_.unit(u).op(r, cycles) != modules::Status::ok) {
+    throw std::runtime_error(std::string("engine: ") + unit_name(u) + " refused an op");
+  }
+  return cycles;
+}
+
+uint64_t Engine::gemm(const td3::GemmOp& g, uint64_t /*offset*/, modules::GemmTraffic& traffic) {
+  request_.kind = modules::OpRequest::Kind::gemm;
+  request_.gemm = g;
+  const uint64_t cycles = op(Unit::systolic_array, request_);
+  traffic = request_.traffic;
+  return cycles;
+}
+
+uint64_t Engine::convert(int64_t elements, uint64_t /*offset*/) {
+  request_.kind = modules::OpRequest::Kind::convert;
+  request_.elements = elements;
+  return op(Unit::fp_bfp_converter, request_);
+}
+
+uint64_t Engine::fp(Unit unit, const td3::FpOp& f, uint64_t /*offset*/) {
+  request_.kind = modules::OpRequest::Kind::fp;
+  request_.fp = f;
+  return op(unit, request_);
+}
+
+uint64_t Engine::noise(const td3::NoiseOp& n) {
+  request_.kind = modules::OpRequest::Kind::noise;
+  request_.noise = n;
+  return op(Unit::lfsr_noise, request_);
+}
+
+uint64_t Engine::sample(const td3::SampleOp& s) {
+  request_.kind = modules::OpRequest::Kind::sample;
+  request_.sample = s;
+  return op(Unit::hbm_replay_buffer, request_);
+}
+
+uint64_t Engine::memory(Unit buffer, bool write, int64_t bytes, uint64_t /*offset*/,
+                        const modules::Occupancy& occupancy) {
+  if (bytes <= 0 && !occupancy.any()) return 0;
+  modules::Access a;
+  a.command = bytes <= 0
+                  ? modules::Access::Command::none
+                  : (write ? modules::Access::Command::write : modules::Access::Command::read);
+  a.bytes = std::max<int64_t>(bytes, 0);
+  a.occupancy = occupancy;
+  uint64_t cycles = 0;
+  if (accelerator_.unit(buffer).access(a, cycles) != modules::Status::ok) {
+    throw std::runtime_error(std::string("engine: ") + unit_name(buffer) + " refused an access");
+  }
+  return cycles;
+}
+
+uint64_t Engine::store(const std::vector<float>& transition) {
+  modules::Access a;
+  a.command = modules::Access::Command::write;
+  a.address = modules::HbmReplayBuffer::kTransitionAddress;
+  a.data = reinterpret_cast<const unsigned char*>(transition.data());
+  a.bytes = static_cast<int64_t>(transition.size() * sizeof(float));
+  uint64_t cycles = 0;
+  if (accelerator_.unit(Unit::hbm_replay_buffer).access(a, cycles) != modules::Status::ok) {
+    throw std::runtime_error("engine: the HBM replay buffer refused a transition");
+  }
+  return cycles;
+}
+
+}  // namespace td3sim

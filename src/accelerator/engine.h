@@ -1,0 +1,92 @@
+#pragma once
+// engine: the plain driver of the accelerator (no SystemC kernel, no processes). It times the
+// host's commands with the same Sequencer, timeline and unit models as the SystemC top
+// (top/td3lite_top.h), calling the models directly, and keeps the host's and the controller's
+// time itself, in picoseconds since the start. The rules are the SystemC model's, written as
+// arithmetic:
+//  - a write crosses the link (pcie_link.h) before the accelerator acts on it, a read's data
+//    after the accelerator produced them; the host's MuJoCo step is the Accelerator's;
+//  - the controller takes commands in the order they arrive, each when it arrives or when the
+//    one before it is done, whichever is later;
+//  - sequential flow: every request blocks, so the host waits for each command's end;
+//  - overlapped flow: stores and train requests are posted (the host goes on at once); a
+//    decision requested while an iteration trains is served at the first stage boundary where
+//    the actor is settled (td3::policy_settled) and that the request has reached (its arrival at
+//    or before the boundary's time), else when the iteration is done; a fence waits for all.
+// So the engine gives the SystemC model's cycles, FIPS, resources and power exactly
+// (tests/cli/engine_test.cc), at a fraction of its cost: the design-space exploration's engine.
+// It keeps no VCD trace (that needs the kernel's time) and no per-iteration split of an
+// overlapped iteration's stages (it times a posted iteration when the next request arrives, so
+// its cycles join the iteration in which the host sees them); totals over the training window
+// are the SystemC model's.
+
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "accelerator/accelerator.h"
+#include "config/config.h"
+#include "env_bridge/host_loop.h"
+#include "modules/sequencer.h"
+#include "td3/program.h"
+
+namespace td3sim {
+
+class Engine : public env::AgentPort, private modules::Sequencer::Port {
+ public:
+  Engine(const Config& config, td3::Datapath& datapath);
+
+  // env::AgentPort: the host's side of one full iteration, as in Td3liteTop.
+  void begin_iteration(int64_t step) override;
+  std::vector<float> decide(const std::vector<float>& obs, bool random) override;
+  void host_step(double measured_seconds) override;
+  void store(const std::vector<float>& s, const std::vector<float>& a, float r,
+             const std::vector<float>& s2, bool terminated) override;
+  void train() override;
+  void end_iteration() override;
+  void fence() override;
+  // The host's loop is done: its time is the report's kernel_seconds.
+  void finish() { accelerator_.finish(host_ps_); }
+
+  const Accelerator& accelerator() const { return accelerator_; }
+  uint64_t now_ps() const { return host_ps_; }  // the host's time
+
+ private:
+  struct Posted {  // a store or a train request on its way, and when it arrives
+    bool train = false;
+    uint64_t arrival_ps = 0;
+    std::vector<float> transition;
+  };
+  // The controller's time: the end of the work it has been given.
+  uint64_t controller_ps() const;
+  // The controller takes a command that arrives at `arrival_ps`: it starts then, or when it is
+  // done with the one before.
+  void take(uint64_t arrival_ps);
+  // The posted commands up to a decision that arrives at `arrival_ps` (null state: a fence).
+  void run_posted(const std::vector<float>* state, bool random, std::vector<float>* action,
+                  uint64_t arrival_ps, bool& served);
+
+  // Sequencer::Port: each transaction goes to the unit's model, directly.
+  uint64_t gemm(const td3::GemmOp& g, uint64_t offset, modules::GemmTraffic& traffic) override;
+  uint64_t convert(int64_t elements, uint64_t offset) override;
+  uint64_t fp(modules::Unit unit, const td3::FpOp& f, uint64_t offset) override;
+  uint64_t noise(const td3::NoiseOp& n) override;
+  uint64_t sample(const td3::SampleOp& s) override;
+  uint64_t memory(modules::Unit buffer, bool write, int64_t bytes, uint64_t offset,
+                  const modules::Occupancy& occupancy = {}) override;
+  uint64_t store(const std::vector<float>& transition) override;
+  uint64_t op(modules::Unit u, modules::OpRequest& r);
+
+  td3::Datapath& datapath_;
+  Accelerator accelerator_;
+  modules::Sequencer sequencer_;
+  modules::OpRequest request_;
+  uint64_t host_ps_ = 0;
+  uint64_t reply_ps_ = 0;  // when the last decision's action was ready
+  // The controller's time is base_ps_ at sequencer cycle base_cycles_, and runs on from there.
+  uint64_t base_ps_ = 0, base_cycles_ = 0;
+  std::deque<Posted> posted_;
+  bool trained_ = false, unfenced_ = false;
+};
+
+}  // namespace td3sim
