@@ -1,18 +1,25 @@
 #include "accelerator/engine.h"
 
-#include <stdexcept>
-#include <string>
-
-#include "modules/hbm_replay_buffer.h"
-
 namespace td3sim {
 
 using modules::Unit;
 
+namespace {
+
+// The accelerator's models, as the timeline's targets.
+modules::Targets models(Accelerator& a) {
+  modules::Targets t{};
+  for (int u = 0; u < modules::kUnitCount; ++u) t[u] = &a.unit(static_cast<Unit>(u));
+  return t;
+}
+
+}  // namespace
+
 Engine::Engine(const Config& config, td3::Datapath& datapath)
     : datapath_(datapath),
       accelerator_(config, datapath),
-      sequencer_(*this, datapath, config.hw.array.split == modules::Split::heads, config.hw.flow,
+      sequencer_(models(accelerator_), nullptr, datapath,
+                 config.hw.array.split == modules::Split::heads, config.hw.flow,
                  config.hw.weight_update) {
   accelerator_.attach(sequencer_);
 }
@@ -132,77 +139,6 @@ void Engine::fence() {
     host_ps_ = controller_ps() + accelerator_.pcie().transfer(sizeof(uint32_t));
   }
   accelerator_.fence(host_ps_);
-}
-
-// ---- the units, directly ---------------------------------------------------------------------
-
-uint64_t Engine::op(Unit u, modules::OpRequest& r) {
-  uint64_t cycles = 0;
-  if (accelerator_.unit(u).op(r, cycles) != modules::Status::ok) {
-    throw std::runtime_error(std::string("engine: ") + unit_name(u) + " refused an op");
-  }
-  return cycles;
-}
-
-uint64_t Engine::gemm(const td3::GemmOp& g, uint64_t /*offset*/, modules::GemmTraffic& traffic) {
-  request_.kind = modules::OpRequest::Kind::gemm;
-  request_.gemm = g;
-  const uint64_t cycles = op(Unit::systolic_array, request_);
-  traffic = request_.traffic;
-  return cycles;
-}
-
-uint64_t Engine::convert(int64_t elements, uint64_t /*offset*/) {
-  request_.kind = modules::OpRequest::Kind::convert;
-  request_.elements = elements;
-  return op(Unit::fp_bfp_converter, request_);
-}
-
-uint64_t Engine::fp(Unit unit, const td3::FpOp& f, uint64_t /*offset*/) {
-  request_.kind = modules::OpRequest::Kind::fp;
-  request_.fp = f;
-  return op(unit, request_);
-}
-
-uint64_t Engine::noise(const td3::NoiseOp& n) {
-  request_.kind = modules::OpRequest::Kind::noise;
-  request_.noise = n;
-  return op(Unit::lfsr_noise, request_);
-}
-
-uint64_t Engine::sample(const td3::SampleOp& s) {
-  request_.kind = modules::OpRequest::Kind::sample;
-  request_.sample = s;
-  return op(Unit::hbm_replay_buffer, request_);
-}
-
-uint64_t Engine::memory(Unit buffer, bool write, int64_t bytes, uint64_t /*offset*/,
-                        const modules::Occupancy& occupancy) {
-  if (bytes <= 0 && !occupancy.any()) return 0;
-  modules::Access a;
-  a.command = bytes <= 0
-                  ? modules::Access::Command::none
-                  : (write ? modules::Access::Command::write : modules::Access::Command::read);
-  a.bytes = std::max<int64_t>(bytes, 0);
-  a.occupancy = occupancy;
-  uint64_t cycles = 0;
-  if (accelerator_.unit(buffer).access(a, cycles) != modules::Status::ok) {
-    throw std::runtime_error(std::string("engine: ") + unit_name(buffer) + " refused an access");
-  }
-  return cycles;
-}
-
-uint64_t Engine::store(const std::vector<float>& transition) {
-  modules::Access a;
-  a.command = modules::Access::Command::write;
-  a.address = modules::HbmReplayBuffer::kTransitionAddress;
-  a.data = reinterpret_cast<const unsigned char*>(transition.data());
-  a.bytes = static_cast<int64_t>(transition.size() * sizeof(float));
-  uint64_t cycles = 0;
-  if (accelerator_.unit(Unit::hbm_replay_buffer).access(a, cycles) != modules::Status::ok) {
-    throw std::runtime_error("engine: the HBM replay buffer refused a transition");
-  }
-  return cycles;
 }
 
 }  // namespace td3sim

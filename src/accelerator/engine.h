@@ -1,9 +1,9 @@
 #pragma once
 // engine: the plain driver of the accelerator (no SystemC kernel, no processes). It times the
 // host's commands with the same Sequencer, timeline and unit models as the SystemC top
-// (top/td3lite_top.h), calling the models directly, and keeps the host's and the controller's
-// time itself, in picoseconds since the start. The rules are the SystemC model's, written as
-// arithmetic:
+// (top/td3lite_top.h), the timeline calling the models directly, and keeps the host's and the
+// controller's time itself, in picoseconds since the start. The rules are the SystemC model's,
+// written as arithmetic:
 //  - a write crosses the link (pcie_link.h) before the accelerator acts on it, a read's data
 //    after the accelerator produced them; the host's MuJoCo step is the Accelerator's;
 //  - the controller takes commands in the order they arrive, each when it arrives or when the
@@ -32,7 +32,7 @@
 
 namespace td3sim {
 
-class Engine : public env::AgentPort, private modules::Sequencer::Port {
+class Engine : public env::AgentPort {
  public:
   Engine(const Config& config, td3::Datapath& datapath);
 
@@ -66,21 +66,9 @@ class Engine : public env::AgentPort, private modules::Sequencer::Port {
   void run_posted(const std::vector<float>* state, bool random, std::vector<float>* action,
                   uint64_t arrival_ps, bool& served);
 
-  // Sequencer::Port: each transaction goes to the unit's model, directly.
-  uint64_t gemm(const td3::GemmOp& g, uint64_t offset, modules::GemmTraffic& traffic) override;
-  uint64_t convert(int64_t elements, uint64_t offset) override;
-  uint64_t fp(modules::Unit unit, const td3::FpOp& f, uint64_t offset) override;
-  uint64_t noise(const td3::NoiseOp& n) override;
-  uint64_t sample(const td3::SampleOp& s) override;
-  uint64_t memory(modules::Unit buffer, bool write, int64_t bytes, uint64_t offset,
-                  const modules::Occupancy& occupancy = {}) override;
-  uint64_t store(const std::vector<float>& transition) override;
-  uint64_t op(modules::Unit u, modules::OpRequest& r);
-
   td3::Datapath& datapath_;
   Accelerator accelerator_;
-  modules::Sequencer sequencer_;
-  modules::OpRequest request_;
+  modules::Sequencer sequencer_;  // its timeline sends each request to the unit's model
   uint64_t host_ps_ = 0;
   uint64_t reply_ps_ = 0;  // when the last decision's action was ready
   // The controller's time is base_ps_ at sequencer cycle base_cycles_, and runs on from there.

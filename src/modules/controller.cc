@@ -43,7 +43,7 @@ Controller::Controller(sc_core::sc_module_name name, td3::Datapath& datapath,
       datapath_(datapath),
       clock_(clock),
       tracer_(tracer),
-      sequencer_(*this, datapath, parallel_heads, flow, weight_update) {
+      sequencer_(proxy_targets(), this, datapath, parallel_heads, flow, weight_update) {
   host.register_b_transport(this, &Controller::b_transport);
   state_.resize(static_cast<size_t>(datapath.obs_dim()));
   SC_HAS_PROCESS(Controller);
@@ -54,7 +54,31 @@ sc_time Controller::now() const {
   return sc_core::sc_time_stamp() + clock_.time(local_);
 }
 
-// ---- the units, as the timeline's port: one transaction each --------------------------------
+// ---- the units, as the timeline's targets: one transaction each ---------------------------
+
+namespace {
+
+Status status_of(const tlm::tlm_generic_payload& p) {
+  switch (p.get_response_status()) {
+    case tlm::TLM_OK_RESPONSE:
+      return Status::ok;
+    case tlm::TLM_ADDRESS_ERROR_RESPONSE:
+      return Status::address_error;
+    default:
+      return Status::command_error;
+  }
+}
+
+}  // namespace
+
+Targets Controller::proxy_targets() {
+  Targets t{};
+  for (int u = 0; u < kUnitCount; ++u) {
+    proxies_[u] = Proxy(*this, static_cast<Unit>(u));
+    t[u] = &proxies_[u];
+  }
+  return t;
+}
 
 uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
   const uint64_t start = local_ + offset;  // the unit sees the request's time as its delay
@@ -68,91 +92,44 @@ uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t off
   return cycles;
 }
 
-uint64_t Controller::send(Unit u, uint64_t offset) {
+Status Controller::send(Unit u, OpRequest& r, uint64_t& cycles) {
+  const bool sample = u == Unit::hbm_replay_buffer && r.kind == OpRequest::Kind::sample;
+  const sc_time at = now() + clock_.time(r.offset);
+  if (tracer_ && sample) {
+    tracer_->value(kTraceHbmBytes, at, r.sample.transitions * r.sample.bytes_per_transition);
+  }
+  OpExtension& ext = op_.ext();
+  static_cast<OpRequest&>(ext) = r;
   tlm::tlm_generic_payload& p = op_.payload();
-  const uint64_t cycles = transport(u, p, offset);
-  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
-    throw std::runtime_error(std::string("controller: ") + unit_name(u) + " refused an op");
-  }
-  return cycles;
+  cycles = transport(u, p, r.offset);
+  r.traffic = ext.traffic;
+  r.cycles = ext.cycles;
+  if (tracer_ && sample) tracer_->value(kTraceHbmBytes, at + clock_.time(cycles), 0);
+  return status_of(p);
 }
 
-uint64_t Controller::gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) {
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::gemm;
-  op.gemm = g;
-  const uint64_t cycles = send(Unit::systolic_array, offset);
-  traffic = op.traffic;
-  return cycles;
-}
-
-uint64_t Controller::convert(int64_t elements, uint64_t offset) {
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::convert;
-  op.elements = elements;
-  return send(Unit::fp_bfp_converter, offset);
-}
-
-uint64_t Controller::fp(Unit unit, const td3::FpOp& f, uint64_t offset) {
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::fp;
-  op.fp = f;
-  return send(unit, offset);
-}
-
-uint64_t Controller::noise(const td3::NoiseOp& n) {
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::noise;
-  op.noise = n;
-  return send(Unit::lfsr_noise);
-}
-
-uint64_t Controller::sample(const td3::SampleOp& s) {
-  if (tracer_) tracer_->value(kTraceHbmBytes, now(), s.transitions * s.bytes_per_transition);
-  OpExtension& op = op_.ext();
-  op.kind = OpExtension::Kind::sample;
-  op.sample = s;
-  const uint64_t cycles = send(Unit::hbm_replay_buffer);
-  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
-  return cycles;
-}
-
-uint64_t Controller::memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
-                            const Occupancy& occupancy) {
-  if (bytes <= 0 && !occupancy.any()) return 0;
+Status Controller::send(Unit u, const Access& a, uint64_t& cycles) {
+  // A transition carries its data; a buffer access none (unit_protocol.h).
+  const bool transition = u == Unit::hbm_replay_buffer && a.command == Access::Command::write;
+  const sc_time at = now() + clock_.time(a.offset);
+  if (tracer_ && transition) tracer_->value(kTraceHbmBytes, at, static_cast<uint64_t>(a.bytes));
   tlm::tlm_generic_payload& p = memory_payload_;
-  p.set_command(bytes <= 0 ? tlm::TLM_IGNORE_COMMAND
-                           : (write ? tlm::TLM_WRITE_COMMAND : tlm::TLM_READ_COMMAND));
-  p.set_address(0);
-  p.set_data_ptr(nullptr);  // the data are the agent's matrices (unit_protocol.h)
-  p.set_data_length(static_cast<unsigned int>(std::max<int64_t>(bytes, 0)));
+  p.set_command(a.command == Access::Command::read    ? tlm::TLM_READ_COMMAND
+                : a.command == Access::Command::write ? tlm::TLM_WRITE_COMMAND
+                                                      : tlm::TLM_IGNORE_COMMAND);
+  p.set_address(a.address);
+  p.set_data_ptr(const_cast<unsigned char*>(a.data));
+  p.set_data_length(static_cast<unsigned int>(a.bytes));
   p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  static_cast<Occupancy&>(*occupancy_) = occupancy;
-  if (occupancy.any()) p.set_extension(occupancy_.get());
-  const uint64_t cycles = transport(buffer, p, offset);
-  if (occupancy.any()) p.clear_extension(occupancy_.get());
-  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
-    throw std::runtime_error(std::string("controller: ") + unit_name(buffer) +
-                             " refused an access");
+  const bool occupancy = a.occupancy.any();
+  if (occupancy) {
+    static_cast<Occupancy&>(*occupancy_) = a.occupancy;
+    p.set_extension(occupancy_.get());
   }
-  return cycles;
-}
-
-uint64_t Controller::store(const std::vector<float>& transition) {
-  const int64_t bytes = static_cast<int64_t>(transition.size() * sizeof(float));
-  if (tracer_) tracer_->value(kTraceHbmBytes, now(), static_cast<uint64_t>(bytes));
-  tlm::tlm_generic_payload& p = memory_payload_;
-  p.set_command(tlm::TLM_WRITE_COMMAND);
-  p.set_address(HbmReplayBuffer::kTransitionAddress);
-  p.set_data_ptr(reinterpret_cast<unsigned char*>(const_cast<float*>(transition.data())));
-  p.set_data_length(static_cast<unsigned int>(bytes));
-  p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
-  const uint64_t cycles = transport(Unit::hbm_replay_buffer, p, 0);
-  if (p.get_response_status() != tlm::TLM_OK_RESPONSE) {
-    throw std::runtime_error("controller: the HBM replay buffer refused a transition");
-  }
-  if (tracer_) tracer_->value(kTraceHbmBytes, now() + clock_.time(cycles), 0);
-  return cycles;
+  cycles = transport(u, p, a.offset);
+  if (occupancy) p.clear_extension(occupancy_.get());
+  if (tracer_ && transition) tracer_->value(kTraceHbmBytes, at + clock_.time(cycles), 0);
+  return status_of(p);
 }
 
 void Controller::op_begins(OpCode code, uint64_t offset) {

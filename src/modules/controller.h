@@ -2,11 +2,12 @@
 // controller: the accelerator's sequencer (paper Fig. 3) in SystemC, an SC_THREAD fed by a queue
 // of host commands (decide, store, train, fence) that arrive through its PCIe-facing target
 // socket. What it does with each command is its Sequencer's (sequencer.h, plain C++: the program
-// of each command fed to the timeline); the controller is the Sequencer's port, so each
-// transaction the timeline asks for goes as the op's descriptor to the unit that owns it, over one
-// initiator socket per unit (`units`, bound in a loop by the top): a GEMM to the systolic array
-// with its operands' fp32→BFP conversion and buffer traffic, the loss to the loss unit, optimizer
-// steps and the target update to the WUU, random numbers to the LFSR unit, the batch from HBM.
+// of each command fed to the timeline); the controller gives the timeline a proxy of each unit,
+// so each request the timeline makes goes as the op's descriptor (or the access) to the unit that
+// owns it, over one initiator socket per unit (`units`, bound in a loop by the top): a GEMM to
+// the systolic array with its operands' fp32→BFP conversion and buffer traffic, the loss to the
+// loss unit, optimizer steps and the target update to the WUU, random numbers to the LFSR unit,
+// the batch from HBM.
 // The thread keeps a local time offset (loosely timed) and waits it out at every boundary where a
 // decision may be served and at the end of every command, so the host, a second process, sees
 // the accelerator's time; where the two processes meet it uses SystemC's events (a command
@@ -76,7 +77,7 @@ inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 
 std::vector<std::string> trace_units();
 std::vector<std::string> trace_values();
 
-class Controller : public sc_core::sc_module, private Sequencer::Port {
+class Controller : public sc_core::sc_module, private Observer {
  public:
   static constexpr uint64_t kState = 0x0000, kAction = 0x1000, kRandom = 0x2000,
                             kTransition = 0x3000, kTrain = 0x4000, kFence = 0x5000;
@@ -126,24 +127,29 @@ class Controller : public sc_core::sc_module, private Sequencer::Port {
   // queued decision when no train request is queued before it.
   void serve_decision_before(td3::Stage next);
 
-  // Sequencer::Port: one transaction to a unit, starting `offset` cycles after the present;
-  // returns its cycles (and traces the unit busy for them). send: the op payload, which the unit
-  // must accept.
-  uint64_t gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) override;
-  uint64_t convert(int64_t elements, uint64_t offset) override;
-  uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset) override;
-  uint64_t noise(const td3::NoiseOp& n) override;
-  uint64_t sample(const td3::SampleOp& s) override;
-  // A buffer access of `bytes` (null data: unit_protocol.h) and what it does to occupancy.
-  uint64_t memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
-                  const Occupancy& occupancy = {}) override;
-  uint64_t store(const std::vector<float>& transition) override;
+  // A unit as the timeline sees it: each request becomes a transaction on the unit's socket.
+  class Proxy : public Target {
+   public:
+    Proxy() = default;
+    Proxy(Controller& c, Unit u) : c_(&c), u_(u) {}
+    Status op(OpRequest& r, uint64_t& cycles) override { return c_->send(u_, r, cycles); }
+    Status access(const Access& a, uint64_t& cycles) override { return c_->send(u_, a, cycles); }
+
+   private:
+    Controller* c_ = nullptr;
+    Unit u_ = Unit::systolic_array;
+  };
+  Targets proxy_targets();
+  // One transaction to unit `u`, starting `offset` cycles after the present; returns its status
+  // and cycles (and traces the unit busy for them).
+  Status send(Unit u, OpRequest& r, uint64_t& cycles);
+  Status send(Unit u, const Access& a, uint64_t& cycles);
+  uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
+  // Observer: the thread's local time moves on; the trace.
   void op_begins(OpCode code, uint64_t offset) override;
-  void advanced(uint64_t cycles, int stage) override;  // the thread's local time moves on
+  void advanced(uint64_t cycles, int stage) override;
   void stage_begins(td3::Stage s) override;
   void stage_ends() override;
-  uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
-  uint64_t send(Unit u, uint64_t offset = 0);
   void sync();                   // the kernel's time catches up with the local time
   sc_core::sc_time now() const;  // the kernel's time plus the local offset
 
@@ -163,6 +169,7 @@ class Controller : public sc_core::sc_module, private Sequencer::Port {
   std::exception_ptr error_;               // what stopped the controller's thread
 
   uint64_t local_ = 0;  // cycles the thread is ahead of the kernel
+  std::array<Proxy, kUnitCount> proxies_;
   Sequencer sequencer_;
 };
 

@@ -4,21 +4,21 @@ namespace td3sim::modules {
 
 using td3::Stage;
 
-Sequencer::Sequencer(Port& port, td3::Datapath& datapath, bool parallel_heads, Flow flow,
-                     WeightUpdate weight_update)
-    : port_(port),
+Sequencer::Sequencer(const Targets& units, Observer* observer, td3::Datapath& datapath,
+                     bool parallel_heads, Flow flow, WeightUpdate weight_update)
+    : observer_(observer),
       datapath_(datapath),
       flow_(flow),
-      timeline_(*this, datapath.config().optimizer, parallel_heads, weight_update) {}
+      timeline_(units, *this, datapath.config().optimizer, parallel_heads, weight_update) {}
 
 void Sequencer::begin_stage(Stage s) {
   timeline_.begin_stage(s);
-  port_.stage_begins(s);
+  if (observer_) observer_->stage_begins(s);
 }
 
 void Sequencer::close_stage() {
   timeline_.close_stage();
-  port_.stage_ends();
+  if (observer_) observer_->stage_ends();
 }
 
 void Sequencer::run(const td3::Program& program, const Boundary& boundary) {
@@ -43,7 +43,7 @@ void Sequencer::decide(const std::vector<float>& state, bool random, std::vector
                        bool within_training) {
   const int64_t state_bytes = static_cast<int64_t>(state.size() * sizeof(float));
   begin_stage(Stage::decision);
-  timeline_.advance(port_.memory(Unit::intermediate_buffer, true, state_bytes, 0));
+  timeline_.advance(timeline_.memory(Unit::intermediate_buffer, true, state_bytes, 0));
   close_stage();
   run(datapath_.decide(state, random, action), {});
   close_stage();
@@ -52,7 +52,7 @@ void Sequencer::decide(const std::vector<float>& state, bool random, std::vector
 
 void Sequencer::store(const std::vector<float>& transition) {
   begin_stage(Stage::store);
-  timeline_.advance(port_.store(transition));
+  timeline_.advance(timeline_.store(transition));
   close_stage();
 }
 

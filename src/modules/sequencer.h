@@ -3,9 +3,9 @@
 // decision or a training iteration it asks its Datapath (td3/program.h) for the command's program
 // (the golden agent computes it and records its ops, or, timing only, the config gives them) and
 // feeds that program to its Timeline (timeline.h), which decides when each op starts; a store
-// writes the transition to the HBM replay buffer. Its Port is how the units are reached: the
-// SystemC controller's TLM sockets (controller.h), or the models themselves (engine.h). Two
-// drivers share it, so both give the same cycles:
+// writes the transition to the HBM replay buffer. Its Targets are how the units are reached: the
+// SystemC controller's proxies over its TLM sockets (controller.h), or the models themselves
+// (accelerator/engine.h). Two drivers share it, so both give the same cycles:
 //  - the SystemC controller, an SC_THREAD fed by the host's PCIe transactions;
 //  - the plain engine, which computes the host's and the link's time itself.
 //
@@ -31,21 +31,14 @@
 
 namespace td3sim::modules {
 
-class Sequencer : public Accounted, private UnitPort {
+class Sequencer : public Accounted, private Observer {
  public:
-  // The units, as the timeline's port, and what only the sequencer asks of them.
-  class Port : public UnitPort {
-   public:
-    // The packed transition written to the HBM replay buffer; its cycles.
-    virtual uint64_t store(const std::vector<float>& transition) = 0;
-    virtual void stage_begins(td3::Stage /*s*/) {}
-    virtual void stage_ends() {}
-  };
   // Called before stage `next` of a training iteration, where a decision may be served.
   using Boundary = std::function<void(td3::Stage next)>;
 
-  Sequencer(Port& port, td3::Datapath& datapath, bool parallel_heads, Flow flow,
-            WeightUpdate weight_update);
+  // `observer` (may be null): the driver's view of the schedule (timeline.h).
+  Sequencer(const Targets& units, Observer* observer, td3::Datapath& datapath, bool parallel_heads,
+            Flow flow, WeightUpdate weight_update);
 
   Flow flow() const { return flow_; }
   td3::Datapath& datapath() { return datapath_; }
@@ -77,29 +70,16 @@ class Sequencer : public Accounted, private UnitPort {
   void begin_stage(td3::Stage s);
   void close_stage();
 
-  // UnitPort: the timeline's transactions go to the port; the sequencer counts its busy cycles.
-  uint64_t gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) override {
-    return port_.gemm(g, offset, traffic);
+  // Observer: the timeline's view, passed on to the driver's; the busy cycles are counted here.
+  void op_begins(OpCode code, uint64_t offset) override {
+    if (observer_) observer_->op_begins(code, offset);
   }
-  uint64_t convert(int64_t elements, uint64_t offset) override {
-    return port_.convert(elements, offset);
-  }
-  uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset) override {
-    return port_.fp(unit, f, offset);
-  }
-  uint64_t noise(const td3::NoiseOp& n) override { return port_.noise(n); }
-  uint64_t sample(const td3::SampleOp& s) override { return port_.sample(s); }
-  uint64_t memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
-                  const Occupancy& occupancy = {}) override {
-    return port_.memory(buffer, write, bytes, offset, occupancy);
-  }
-  void op_begins(OpCode code, uint64_t offset) override { port_.op_begins(code, offset); }
   void advanced(uint64_t cycles, int stage) override {
     if (stage >= 0) stats_.busy(cycles);
-    port_.advanced(cycles, stage);
+    if (observer_) observer_->advanced(cycles, stage);
   }
 
-  Port& port_;
+  Observer* observer_;
   td3::Datapath& datapath_;
   Flow flow_;
   UnitStats stats_;

@@ -1,5 +1,7 @@
 #include "modules/timeline.h"
 
+#include "modules/hbm_replay_buffer.h"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -30,9 +32,10 @@ Occupancy draining() {
 
 }  // namespace
 
-Timeline::Timeline(UnitPort& units, const td3::OptimizerConfig& optimizer, bool parallel_heads,
-                   WeightUpdate weight_update)
+Timeline::Timeline(const Targets& units, Observer& observer, const td3::OptimizerConfig& optimizer,
+                   bool parallel_heads, WeightUpdate weight_update)
     : units_(units),
+      observer_(observer),
       optimizer_(optimizer),
       parallel_heads_(parallel_heads),
       weight_update_(weight_update) {}
@@ -40,7 +43,61 @@ Timeline::Timeline(UnitPort& units, const td3::OptimizerConfig& optimizer, bool 
 void Timeline::advance(uint64_t cycles) {
   cycle_ += cycles;
   if (stage_ >= 0) stage_cycles_[stage_] += cycles;
-  units_.advanced(cycles, stage_);
+  observer_.advanced(cycles, stage_);
+}
+
+// ---- the transactions ------------------------------------------------------------------------
+
+uint64_t Timeline::send(Unit u) {
+  uint64_t cycles = 0;
+  if (units_[static_cast<size_t>(index(u))]->op(request_, cycles) != Status::ok) {
+    throw std::runtime_error(std::string("timeline: ") + unit_name(u) + " refused an op");
+  }
+  return cycles;
+}
+
+uint64_t Timeline::convert(int64_t elements, uint64_t offset) {
+  request_.kind = OpRequest::Kind::convert;
+  request_.offset = offset;
+  request_.elements = elements;
+  return send(Unit::fp_bfp_converter);
+}
+
+uint64_t Timeline::fp(Unit unit, const td3::FpOp& f, uint64_t offset) {
+  request_.kind = OpRequest::Kind::fp;
+  request_.offset = offset;
+  request_.fp = f;
+  return send(unit);
+}
+
+uint64_t Timeline::memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
+                          const Occupancy& occupancy) {
+  if (bytes <= 0 && !occupancy.any()) return 0;
+  Access a;
+  a.command =
+      bytes <= 0 ? Access::Command::none : (write ? Access::Command::write : Access::Command::read);
+  a.offset = offset;
+  a.bytes = std::max<int64_t>(bytes, 0);
+  a.occupancy = occupancy;
+  uint64_t cycles = 0;
+  if (units_[static_cast<size_t>(index(buffer))]->access(a, cycles) != Status::ok) {
+    throw std::runtime_error(std::string("timeline: ") + unit_name(buffer) + " refused an access");
+  }
+  return cycles;
+}
+
+uint64_t Timeline::store(const std::vector<float>& transition) {
+  Access a;
+  a.command = Access::Command::write;
+  a.address = HbmReplayBuffer::kTransitionAddress;
+  a.data = reinterpret_cast<const unsigned char*>(transition.data());
+  a.bytes = static_cast<int64_t>(transition.size() * sizeof(float));
+  uint64_t cycles = 0;
+  if (units_[static_cast<size_t>(index(Unit::hbm_replay_buffer))]->access(a, cycles) !=
+      Status::ok) {
+    throw std::runtime_error("timeline: the HBM replay buffer refused a transition");
+  }
+  return cycles;
 }
 
 void Timeline::begin_stage(Stage s) {
@@ -53,13 +110,13 @@ void Timeline::close_stage() {
     Occupancy dead;
     dead.release = dying_[stage_];
     dying_[stage_] = 0;
-    units_.memory(Unit::intermediate_buffer, false, 0, 0, dead);
+    memory(Unit::intermediate_buffer, false, 0, 0, dead);
   }
   stage_ = -1;
 }
 
 void Timeline::drain() {
-  units_.memory(Unit::intermediate_buffer, false, 0, 0, draining());
+  memory(Unit::intermediate_buffer, false, 0, 0, draining());
   dying_ = {};
 }
 
@@ -90,12 +147,15 @@ void Timeline::gemm(const td3::GemmOp& g) {
     join_heads();
   }
   const uint64_t at = beside ? head_cycles_[g.head] : 0;  // the op's start within the present
-  units_.op_begins(static_cast<OpCode>(kForward + static_cast<uint64_t>(g.kind)), at);
+  observer_.op_begins(static_cast<OpCode>(kForward + static_cast<uint64_t>(g.kind)), at);
   const int64_t converted =
       (is_bfp(g.format.left) ? g.m * g.k : 0) + (is_bfp(g.format.right) ? g.k * g.n : 0);
-  const uint64_t convert = converted > 0 ? units_.convert(converted, at) : 0;
-  GemmTraffic traffic;
-  const uint64_t compute = units_.gemm(g, at, traffic);
+  const uint64_t converting = converted > 0 ? convert(converted, at) : 0;
+  request_.kind = OpRequest::Kind::gemm;
+  request_.offset = at;
+  request_.gemm = g;
+  const uint64_t compute = send(Unit::systolic_array);
+  const GemmTraffic traffic = request_.traffic;
 
   // Operands: A streams from the intermediate buffer, once per weight tile (the array's
   // traffic); B is the stationary weight matrix (FW, BP) or, for a weight gradient, the deltas,
@@ -105,21 +165,20 @@ void Timeline::gemm(const td3::GemmOp& g) {
   const int64_t a_bytes = traffic.a_words * kWord, b_bytes = g.k * g.n * kWord,
                 c_bytes = g.m * g.n * kWord, partial_bytes = traffic.partial_words * kWord;
   const Unit result = grad ? Unit::gradient_buffer : Unit::intermediate_buffer;
-  uint64_t slowest = std::max(convert, compute);
+  uint64_t slowest = std::max(converting, compute);
   if (grad) {
-    const uint64_t read = units_.memory(Unit::intermediate_buffer, false, a_bytes + b_bytes, at);
-    const uint64_t written =
-        units_.memory(result, true, c_bytes + partial_bytes, at, filling(c_bytes));
-    slowest = std::max(
-        {slowest, read, written + units_.memory(result, false, partial_bytes, at + written)});
+    const uint64_t read = memory(Unit::intermediate_buffer, false, a_bytes + b_bytes, at);
+    const uint64_t written = memory(result, true, c_bytes + partial_bytes, at, filling(c_bytes));
+    slowest =
+        std::max({slowest, read, written + memory(result, false, partial_bytes, at + written)});
   } else {
-    const uint64_t read = units_.memory(Unit::intermediate_buffer, false, a_bytes, at);
-    const uint64_t written = units_.memory(Unit::intermediate_buffer, true, c_bytes + partial_bytes,
-                                           at + read, filling(c_bytes));
+    const uint64_t read = memory(Unit::intermediate_buffer, false, a_bytes, at);
+    const uint64_t written = memory(Unit::intermediate_buffer, true, c_bytes + partial_bytes,
+                                    at + read, filling(c_bytes));
     const uint64_t added =
-        units_.memory(Unit::intermediate_buffer, false, partial_bytes, at + read + written);
+        memory(Unit::intermediate_buffer, false, partial_bytes, at + read + written);
     slowest = std::max(
-        {slowest, read + written + added, units_.memory(Unit::weight_buffer, false, b_bytes, at)});
+        {slowest, read + written + added, memory(Unit::weight_buffer, false, b_bytes, at)});
     if (stage_ >= 0) {
       if (const auto dies = td3::results_die_after(static_cast<Stage>(stage_))) {
         dying_[static_cast<int>(*dies)] += c_bytes;
@@ -148,7 +207,7 @@ void Timeline::issue_update(int stream) {
   if (start < cycle_) throw std::logic_error("timeline: a layer reached the WUU late");
   const uint64_t offset = start - cycle_;
   const td3::FpOp op = td3::optimizer_op(optimizer_, u.net, params);
-  const uint64_t unit = units_.fp(Unit::wuu, op, offset);
+  const uint64_t unit = fp(Unit::wuu, op, offset);
   wuu_free_ = start + std::max(unit, update_traffic(op, offset));
   issued_[static_cast<int>(u.net)] += params;
 }
@@ -158,29 +217,29 @@ uint64_t Timeline::update_traffic(const td3::FpOp& f, uint64_t offset) {
   // (θ, optimizer state, target weights) lives in the weight buffer.
   const int64_t weight_words = f.words_read - f.gradient_words;
   const uint64_t grads =
-      units_.memory(Unit::gradient_buffer, false, f.elements * f.gradient_words * kWord, offset);
+      memory(Unit::gradient_buffer, false, f.elements * f.gradient_words * kWord, offset);
   const uint64_t weight_reads =
-      units_.memory(Unit::weight_buffer, false, f.elements * weight_words * kWord, offset);
+      memory(Unit::weight_buffer, false, f.elements * weight_words * kWord, offset);
   const uint64_t weights =
-      weight_reads + units_.memory(Unit::weight_buffer, true, f.elements * f.words_written * kWord,
-                                   offset + weight_reads);
+      weight_reads + memory(Unit::weight_buffer, true, f.elements * f.words_written * kWord,
+                            offset + weight_reads);
   return std::max(grads, weights);
 }
 
 void Timeline::loss(const td3::FpOp& f) {
   flush_updates();
-  units_.op_begins(kLoss, 0);
-  const uint64_t unit = units_.fp(Unit::loss_unit, f, 0);
+  observer_.op_begins(kLoss, 0);
+  const uint64_t unit = fp(Unit::loss_unit, f, 0);
   const uint64_t read =
-      units_.memory(Unit::intermediate_buffer, false, f.elements * f.words_read * kWord, 0);
-  const uint64_t mem = read + units_.memory(Unit::intermediate_buffer, true,
-                                            f.elements * f.words_written * kWord, read);
+      memory(Unit::intermediate_buffer, false, f.elements * f.words_read * kWord, 0);
+  const uint64_t mem =
+      read + memory(Unit::intermediate_buffer, true, f.elements * f.words_written * kWord, read);
   advance(std::max(unit, mem));
 }
 
 void Timeline::update(const td3::FpOp& f) {
   flush_updates();  // the last open layer goes to the WUU
-  units_.op_begins(kUpdate, 0);
+  observer_.op_begins(kUpdate, 0);
   const bool optimizer = f.gradient_words > 0;
   int64_t& issued = issued_[static_cast<int>(f.net)];
   if (optimizer && issued > 0) {  // layerwise: the WUU has had this net's layers during BP
@@ -190,28 +249,34 @@ void Timeline::update(const td3::FpOp& f) {
                              std::to_string(f.elements));
     }
     issued = 0;
-    units_.memory(Unit::gradient_buffer, false, 0, 0, draining());
+    memory(Unit::gradient_buffer, false, 0, 0, draining());
     advance(wuu_free_ > cycle_ ? wuu_free_ - cycle_ : 0);  // what is left of the WUU's work
     return;
   }
-  const uint64_t unit = units_.fp(Unit::wuu, f, 0);
+  const uint64_t unit = fp(Unit::wuu, f, 0);
   const uint64_t traffic = update_traffic(f, 0);
-  if (optimizer) units_.memory(Unit::gradient_buffer, false, 0, 0, draining());
+  if (optimizer) memory(Unit::gradient_buffer, false, 0, 0, draining());
   advance(std::max(unit, traffic));
 }
 
 void Timeline::noise(const td3::NoiseOp& n) {
   flush_updates();
-  units_.op_begins(kNoise, 0);
-  advance(units_.noise(n));
+  observer_.op_begins(kNoise, 0);
+  request_.kind = OpRequest::Kind::noise;
+  request_.offset = 0;
+  request_.noise = n;
+  advance(send(Unit::lfsr_noise));
 }
 
 void Timeline::sample(const td3::SampleOp& s) {
   flush_updates();
-  units_.op_begins(kSample, 0);
-  const uint64_t hbm = units_.sample(s);
+  observer_.op_begins(kSample, 0);
+  request_.kind = OpRequest::Kind::sample;
+  request_.offset = 0;
+  request_.sample = s;
+  const uint64_t hbm = send(Unit::hbm_replay_buffer);
   const int64_t bytes = s.transitions * s.bytes_per_transition;
-  const uint64_t write = units_.memory(Unit::intermediate_buffer, true, bytes, 0, filling(bytes));
+  const uint64_t write = memory(Unit::intermediate_buffer, true, bytes, 0, filling(bytes));
   advance(std::max(hbm, write));
 }
 

@@ -1,7 +1,9 @@
 #pragma once
-// timeline: the schedule of the accelerator's ops, in plain C++ (no SystemC). The controller
-// feeds it a command's program op by op (td3/program.h); the timeline decides when each op starts
-// and when time moves on, and asks a UnitPort how long each transaction takes. Its rules:
+// timeline: the schedule of the accelerator's ops, in plain C++ (no SystemC). The sequencer feeds
+// it a command's program op by op (td3/program.h); the timeline decides when each op starts and
+// when time moves on, builds each transaction's request (unit_model.h) and sends it to the unit's
+// Target, which answers its cycles: the unit's model itself (the plain engine) or the SystemC
+// controller's proxy of it. Its rules:
 //  - one stream: an op streams through its units (array, converter, each buffer's ports), so it
 //    takes as long as the slowest of them; ops and stages follow one another;
 //  - heads (parallel_heads: the array split by critic heads): a twin head's GEMMs run beside the
@@ -14,10 +16,11 @@
 //  - buffer liveness (td3::results_die_after): a GEMM's result fills the intermediate buffer and
 //    is released at the end of the stage the plan names; an iteration's end drains it all, and an
 //    optimizer step drains the gradient buffer.
-// tests/modules/timeline_test.cc holds each rule to its closed form with a port of fixed costs.
+// tests/modules/timeline_test.cc holds each rule to its closed form with units of fixed costs.
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "modules/params.h"
 #include "modules/systolic_array_core.h"
@@ -32,31 +35,25 @@ namespace td3sim::modules {
 // numbers, replay sample.
 enum OpCode : uint64_t { kNone, kForward, kBackward, kGradient, kLoss, kUpdate, kNoise, kSample };
 
-// The units as the timeline sees them: each call is one transaction to a unit, starting `offset`
-// cycles after the timeline's present, and returns the unit's cycles. The SystemC controller
-// answers with TLM transactions to its modules.
-class UnitPort {
+// The unit each Unit role sends to, by index(Unit).
+using Targets = std::array<Target*, kUnitCount>;
+
+// What a driver sees of the schedule (a trace, the SystemC controller's local time): where each
+// op starts (`offset` cycles after the present), that the present moved on by `cycles` (in a
+// stage when stage >= 0), and where stages begin and end.
+class Observer {
  public:
-  virtual ~UnitPort() = default;
-  // The systolic array; `traffic`: the operand words its dataflow moves.
-  virtual uint64_t gemm(const td3::GemmOp& g, uint64_t offset, GemmTraffic& traffic) = 0;
-  virtual uint64_t convert(int64_t elements, uint64_t offset) = 0;          // fp32 → BFP
-  virtual uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset) = 0;  // loss unit, WUU
-  virtual uint64_t noise(const td3::NoiseOp& n) = 0;
-  virtual uint64_t sample(const td3::SampleOp& s) = 0;  // the batch from HBM
-  // A read (write false) or write of `bytes` to a BRAM buffer, and what it does to occupancy.
-  virtual uint64_t memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
-                          const Occupancy& occupancy = {}) = 0;
-  // Where an op of kind `code` starts, for the trace.
+  virtual ~Observer() = default;
   virtual void op_begins(OpCode /*code*/, uint64_t /*offset*/) {}
-  // The present moved on by `cycles` (in a stage when stage >= 0).
   virtual void advanced(uint64_t /*cycles*/, int /*stage*/) {}
+  virtual void stage_begins(td3::Stage /*s*/) {}
+  virtual void stage_ends() {}
 };
 
 class Timeline {
  public:
-  Timeline(UnitPort& units, const td3::OptimizerConfig& optimizer, bool parallel_heads,
-           WeightUpdate weight_update);
+  Timeline(const Targets& units, Observer& observer, const td3::OptimizerConfig& optimizer,
+           bool parallel_heads, WeightUpdate weight_update);
 
   // Stages: begin_stage opens one; close_stage ends the current one (the heads join, open layers
   // go to the WUU, the results the buffer plan says are dead are released).
@@ -73,6 +70,12 @@ class Timeline {
   void drain();
   // Time the controller spends outside ops (a decision's state write, a store).
   void advance(uint64_t cycles);
+  // A read (write false) or write of `bytes` to a BRAM buffer starting `offset` cycles into the
+  // present, and what it does to occupancy; its cycles.
+  uint64_t memory(Unit buffer, bool write, int64_t bytes, uint64_t offset,
+                  const Occupancy& occupancy = {});
+  // A packed transition written to the HBM replay buffer; its cycles.
+  uint64_t store(const std::vector<float>& transition);
 
   uint64_t now() const { return cycle_; }  // cycles since the start
   const std::array<uint64_t, td3::kStageCount>& stage_cycles() const { return stage_cycles_; }
@@ -86,7 +89,14 @@ class Timeline {
   // The buffer traffic of a WUU op, starting `offset` cycles into the present; its cycles.
   uint64_t update_traffic(const td3::FpOp& f, uint64_t offset);
 
-  UnitPort& units_;
+  // One op to unit `u` (request_ filled in); its cycles. Throws when the unit refuses it.
+  uint64_t send(Unit u);
+  uint64_t convert(int64_t elements, uint64_t offset);
+  uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset);
+
+  Targets units_;
+  Observer& observer_;
+  OpRequest request_;
   td3::OptimizerConfig optimizer_;
   bool parallel_heads_;
   WeightUpdate weight_update_;

@@ -1,10 +1,12 @@
 #pragma once
 // The behaviour of a unit, in plain C++ (no SystemC): what it does with one request (an op's
 // descriptor, or a memory access), the cycles that takes, and its counters, resources and energy
-// (Accounted, unit.h). Every unit of the accelerator is a UnitModel; two things drive them:
-//  - in the SystemC model, a UnitModule (unit_module.h) around each, the TLM target its socket
-//    binds to, which decodes the payload into a request and adds the cycles to the delay;
-//  - in the plain engine (engine.h), the timeline's port calls them directly.
+// (Accounted, unit.h). Every unit of the accelerator is a UnitModel; the timeline (timeline.h)
+// builds the requests and sends each to a unit's Target:
+//  - in the plain engine (accelerator/engine.h), the model itself;
+//  - in the SystemC model, the controller's proxy, whose TLM transaction reaches the UnitModule
+//    (unit_module.h) around the model: it decodes the payload into the same request and adds the
+//    cycles to the delay.
 // So the timing of a unit is written once, and both models give the same cycles and counts.
 
 #include <cstddef>
@@ -33,6 +35,7 @@ struct Occupancy {
 struct OpRequest {
   enum class Kind { gemm, fp, noise, sample, convert };
   Kind kind = Kind::gemm;
+  uint64_t offset = 0;  // it starts this many cycles after the timeline's present (a shell's use)
   td3::GemmOp gemm;
   td3::FpOp fp;
   td3::NoiseOp noise;
@@ -52,6 +55,7 @@ struct OpRequest {
 struct Access {
   enum class Command { read, write, none };
   Command command = Command::none;
+  uint64_t offset = 0;  // as OpRequest::offset
   uint64_t address = 0;
   const unsigned char* data = nullptr;
   int64_t bytes = 0;
@@ -61,17 +65,25 @@ struct Access {
 // A unit's answer: done, a request of a kind it does not serve, or an address it does not have.
 enum class Status { ok, command_error, address_error };
 
-class UnitModel : public Accounted {
+// What the timeline asks of a unit: an op or an access, and the cycles it takes. A UnitModel
+// answers itself; in the SystemC model the controller's proxy of a unit sends the request over
+// the unit's socket to the shell that holds the model (controller.h).
+class Target {
  public:
-  explicit UnitModel(std::string name) : name_(std::move(name)) {}
-  const std::string& name() const { return name_; }
-
+  virtual ~Target() = default;
   // An op: sets `cycles` (and the request's outputs) and counts it.
   virtual Status op(OpRequest& /*request*/, uint64_t& /*cycles*/) { return Status::command_error; }
   // A memory access: sets `cycles` and counts it.
   virtual Status access(const Access& /*access*/, uint64_t& /*cycles*/) {
     return Status::command_error;
   }
+};
+
+class UnitModel : public Accounted, public Target {
+ public:
+  explicit UnitModel(std::string name) : name_(std::move(name)) {}
+  const std::string& name() const { return name_; }
+
   // Zero-time reads and writes of what the unit holds (`done`: bytes moved); none by default.
   virtual Status debug(bool /*write*/, uint64_t /*address*/, unsigned char* /*data*/,
                        size_t /*bytes*/, size_t& done) {

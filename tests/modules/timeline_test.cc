@@ -1,4 +1,4 @@
-// The timeline (modules/timeline.h) against closed forms, with a port of fixed costs and no
+// The timeline (modules/timeline.h) against closed forms, with units of fixed costs and no
 // SystemC: ops in one stream add up, the twin heads fork and join on the slower head, the
 // layerwise weight update steps a layer once BP is done with its weights, and the intermediate
 // buffer holds each result until the stage the buffer plan names.
@@ -19,29 +19,56 @@ using td3::Net;
 using td3::Stage;
 
 // Costs: a GEMM takes m + k + n cycles, an fp32 op `elements` cycles, the LFSR and HBM nothing,
-// memory nothing (so the array decides). It records the WUU's work and the buffers' occupancy.
-struct FixedCosts : UnitPort {
+// memory nothing (so the array decides). One target per unit; they record the WUU's work and the
+// buffers' occupancy.
+struct FixedCosts {
   struct Wuu {
     uint64_t offset, cycles;
   };
   std::vector<Wuu> wuu;
   std::array<int64_t, kUnitCount> occupancy{};
-  uint64_t gemm(const GemmOp& g, uint64_t, GemmTraffic& traffic) override {
-    traffic = {g.m * g.k, 0};
-    return static_cast<uint64_t>(g.m + g.k + g.n);
+
+  struct One : Target {
+    FixedCosts* costs = nullptr;
+    Unit unit = Unit::systolic_array;
+    Status op(OpRequest& r, uint64_t& cycles) override {
+      cycles = costs->op(unit, r);
+      return Status::ok;
+    }
+    Status access(const Access& a, uint64_t& cycles) override {
+      int64_t& held = costs->occupancy[static_cast<size_t>(index(unit))];
+      held = a.occupancy.drain ? 0 : held + a.occupancy.fill - a.occupancy.release;
+      cycles = 0;
+      return Status::ok;
+    }
+  };
+  std::array<One, kUnitCount> ones;
+  Targets targets{};
+  Observer none;
+
+  FixedCosts() {
+    for (int u = 0; u < kUnitCount; ++u) {
+      ones[u].costs = this;
+      ones[u].unit = static_cast<Unit>(u);
+      targets[u] = &ones[u];
+    }
   }
-  uint64_t convert(int64_t, uint64_t) override { return 0; }
-  uint64_t fp(Unit unit, const td3::FpOp& f, uint64_t offset) override {
-    const uint64_t cycles = static_cast<uint64_t>(f.elements);
-    if (unit == Unit::wuu) wuu.push_back({offset, cycles});
-    return cycles;
-  }
-  uint64_t noise(const td3::NoiseOp&) override { return 0; }
-  uint64_t sample(const td3::SampleOp&) override { return 0; }
-  uint64_t memory(Unit buffer, bool, int64_t, uint64_t, const Occupancy& o) override {
-    int64_t& held = occupancy[static_cast<size_t>(index(buffer))];
-    held = o.drain ? 0 : held + o.fill - o.release;
-    return 0;
+  FixedCosts(const FixedCosts&) = delete;
+  FixedCosts& operator=(const FixedCosts&) = delete;
+
+  uint64_t op(Unit unit, OpRequest& r) {
+    switch (r.kind) {
+      case OpRequest::Kind::gemm:
+        r.traffic = {r.gemm.m * r.gemm.k, 0};
+        return static_cast<uint64_t>(r.gemm.m + r.gemm.k + r.gemm.n);
+      case OpRequest::Kind::fp: {
+        const uint64_t cycles = static_cast<uint64_t>(r.fp.elements);
+        if (unit == Unit::wuu) wuu.push_back({r.offset, cycles});
+        return cycles;
+      }
+      default:
+        return 0;
+    }
   }
 };
 
@@ -66,7 +93,8 @@ TEST(Timeline, TheHeadsForkAndJoinOnTheSlowerHead) {
   const GemmOp after = gemm(GemmKind::forward, Net::actor, 8, 5, 7);
   for (const bool split : {false, true}) {
     FixedCosts port;
-    Timeline t(port, td3::OptimizerConfig{}, split, WeightUpdate::after_backprop);
+    Timeline t(port.targets, port.none, td3::OptimizerConfig{}, split,
+               WeightUpdate::after_backprop);
     t.begin_stage(Stage::critic_fw);
     for (const GemmOp& g : {shared, q1[0], q1[1], q2[0], q2[1], after}) t.gemm(g);
     t.close_stage();
@@ -89,9 +117,9 @@ TEST(Timeline, LayerwiseUpdateStepsEachLayerOnceBpIsDoneWithItsWeights) {
   const td3::FpOp all = td3::optimizer_op(rmsprop, Net::actor, p1 + p2);
 
   FixedCosts after_bp;
-  Timeline whole(after_bp, rmsprop, false, WeightUpdate::after_backprop);
+  Timeline whole(after_bp.targets, after_bp.none, rmsprop, false, WeightUpdate::after_backprop);
   FixedCosts per_layer;
-  Timeline layerwise(per_layer, rmsprop, false, WeightUpdate::layerwise);
+  Timeline layerwise(per_layer.targets, per_layer.none, rmsprop, false, WeightUpdate::layerwise);
   for (Timeline* t : {&whole, &layerwise}) {
     t->begin_stage(Stage::actor_bp);
     for (const GemmOp& g : {g2, d2, g1}) t->gemm(g);
@@ -127,7 +155,7 @@ TEST(Timeline, LayerwiseUpdateStepsEachLayerOnceBpIsDoneWithItsWeights) {
 // networks' are dead when their own stage ends; the iteration's end drains the rest.
 TEST(Timeline, TheIntermediateBufferHoldsEachResultUntilThePlanSaysItIsDead) {
   FixedCosts port;
-  Timeline t(port, td3::OptimizerConfig{}, false, WeightUpdate::after_backprop);
+  Timeline t(port.targets, port.none, td3::OptimizerConfig{}, false, WeightUpdate::after_backprop);
   auto held = [&] { return port.occupancy[static_cast<size_t>(index(Unit::intermediate_buffer))]; };
   const int64_t word = sizeof(float);
   t.begin_stage(Stage::target_critic_fw);
