@@ -4,12 +4,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "modules/bram_buffer.h"
-#include "modules/fp_bfp_converter.h"
-#include "modules/fp_unit.h"
-#include "modules/hbm_replay_buffer.h"
-#include "modules/lfsr_noise.h"
-#include "modules/systolic_array.h"
+#include "modules/units.h"
 
 namespace td3sim {
 
@@ -77,28 +72,14 @@ Accelerator::Accelerator(const Config& config, td3::Datapath& datapath)
 
 std::unique_ptr<modules::UnitModel> Accelerator::make_unit(Unit u, td3::Datapath& datapath) const {
   const HwConfig& hw = config_.hw;
-  const char* const name = modules::unit_name(u);
-  switch (u) {
-    case Unit::systolic_array:
-      return std::make_unique<modules::SystolicArray>(name, hw.array);
-    case Unit::fp_bfp_converter:
-      return std::make_unique<modules::FpBfpConverter>(name, hw.converter);
-    case Unit::loss_unit:
-      return std::make_unique<modules::FpUnit>(name, hw.loss_unit);
-    case Unit::wuu:
-      return std::make_unique<modules::FpUnit>(name, hw.wuu);
-    case Unit::lfsr_noise:
-      return std::make_unique<modules::LfsrNoise>(name, hw.noise);
-    case Unit::hbm_replay_buffer:
-      return std::make_unique<modules::HbmReplayBuffer>(name, hw.hbm, config_.td3.replay_capacity,
-                                                        datapath.obs_dim(), datapath.act_dim(),
-                                                        datapath.replay());
-    case Unit::weight_buffer:
-      return std::make_unique<modules::BramBuffer>(name, hw.weight_buffer);
-    case Unit::intermediate_buffer:
-      return std::make_unique<modules::BramBuffer>(name, hw.intermediate_buffer);
-    case Unit::gradient_buffer:
-      return std::make_unique<modules::BramBuffer>(name, hw.gradient_buffer);
+  const modules::UnitContext context{config_.td3.replay_capacity, datapath.obs_dim(),
+                                     datapath.act_dim(), datapath.replay()};
+  switch (u) {  // each entry of the unit table: Model(name, hw.section, context)
+#define TD3SIM_MAKE_UNIT(name, model, section) \
+  case Unit::name:                             \
+    return std::make_unique<modules::model>(#name, hw.section, context);
+    TD3SIM_UNITS(TD3SIM_MAKE_UNIT)
+#undef TD3SIM_MAKE_UNIT
   }
   throw std::logic_error("accelerator: a unit without a model");
 }

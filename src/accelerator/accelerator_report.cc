@@ -4,9 +4,9 @@
 
 #include <cstdio>
 
-#include "modules/bram_buffer.h"
-#include "modules/hbm_replay_buffer.h"
-#include "modules/systolic_array.h"
+#include "modules/units/bram_buffer.h"
+#include "modules/units/hbm_replay_buffer.h"
+#include "modules/units/systolic_array.h"
 
 namespace td3sim {
 

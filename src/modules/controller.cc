@@ -4,7 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "modules/hbm_replay_buffer.h"
+#include "modules/units/hbm_replay_buffer.h"
 
 namespace td3sim::modules {
 

@@ -1,6 +1,6 @@
 #include "modules/timeline.h"
 
-#include "modules/hbm_replay_buffer.h"
+#include "modules/units/hbm_replay_buffer.h"
 
 #include <algorithm>
 #include <stdexcept>

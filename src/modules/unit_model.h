@@ -18,6 +18,7 @@
 #include "modules/unit.h"
 #include "numerics/bfp.h"
 #include "numerics/matrix.h"
+#include "td3/replay_buffer.h"
 #include "td3/schedule.h"
 
 namespace td3sim::modules {
@@ -60,6 +61,14 @@ struct Access {
   const unsigned char* data = nullptr;
   int64_t bytes = 0;
   Occupancy occupancy;
+};
+
+// What a unit may need of the run beyond its own parameters (the HBM replay buffer: the ring's
+// size, the transitions' dimensions and their storage).
+struct UnitContext {
+  int64_t replay_capacity = 0;
+  int obs_dim = 0, act_dim = 0;
+  td3::ReplayBuffer* storage = nullptr;  // the agent's transitions, or none (timing only)
 };
 
 // A unit's answer: done, a request of a kind it does not serve, or an address it does not have.

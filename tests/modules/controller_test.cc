@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "modules/controller.h"
-#include "modules/hbm_replay_buffer.h"
 #include "modules/tracer.h"
 #include "modules/unit_module.h"
+#include "modules/units/hbm_replay_buffer.h"
 
 namespace td3sim::modules {
 namespace {
@@ -94,7 +94,8 @@ struct Bench {
 
   Bench(const std::string& name, Flow flow,
         WeightUpdate weight_update = WeightUpdate::after_backprop)
-      : hbm(name + "_hbm", HbmConfig{}, agent.replay().capacity(), 3, 2, &agent.replay()),
+      : hbm(name + "_hbm", HbmConfig{},
+            UnitContext{agent.replay().capacity(), 3, 2, &agent.replay()}),
         hbm_module((name + "_hbm").c_str(), hbm, kClock),
         controller((name + "_controller").c_str(), datapath, kClock, nullptr, false, flow,
                    weight_update),

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "modules/systolic_array.h"
+#include "modules/units/systolic_array.h"
 #include "numerics/bfp.h"
 #include "numerics/gemm.h"
 #include "support/testbench.h"

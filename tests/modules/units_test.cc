@@ -8,12 +8,12 @@
 #include <vector>
 
 #include "env_bridge/pcie_bridge.h"
-#include "modules/bram_buffer.h"
-#include "modules/fp_bfp_converter.h"
-#include "modules/fp_unit.h"
-#include "modules/hbm_replay_buffer.h"
-#include "modules/lfsr_noise.h"
-#include "modules/systolic_array.h"
+#include "modules/units/bram_buffer.h"
+#include "modules/units/fp_bfp_converter.h"
+#include "modules/units/fp_unit.h"
+#include "modules/units/hbm_replay_buffer.h"
+#include "modules/units/lfsr_noise.h"
+#include "modules/units/systolic_array.h"
 #include "support/testbench.h"
 #include "td3/optimizer.h"
 
@@ -107,10 +107,11 @@ TEST(HbmReplayBuffer, StoresTransitionsInTheAgentsBufferAndTimesSamples) {
   td3::ReplayBuffer replay(100, 3, 2);
   Testbench tb("tb", 1);
   HbmConfig config;  // 32 channels of 32 bytes per cycle, 64 cycles of latency
-  Shelled<HbmReplayBuffer> hbm(kClock, "hbm", config, 100, 3, 2, &replay);
+  Shelled<HbmReplayBuffer> hbm(kClock, "hbm", config, UnitContext{100, 3, 2, &replay});
   HbmConfig tiny = config;
   tiny.capacity_gib = 0.001;  // 1 MiB, less than 1000 transitions of 2001 words (8 MB)
-  EXPECT_THROW(HbmReplayBuffer("small", tiny, 1000, 1000, 1000, nullptr), std::invalid_argument);
+  EXPECT_THROW(HbmReplayBuffer("small", tiny, UnitContext{1000, 1000, 1000, nullptr}),
+               std::invalid_argument);
   tb.sockets[0].bind(hbm.socket);
   std::vector<float> t = {1, 2, 3, 4, 5, 6, 7, 8, 9, 1};  // s, a, r, s', terminated
   std::vector<float> s2_back(3);

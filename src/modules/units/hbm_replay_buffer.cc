@@ -1,4 +1,4 @@
-#include "modules/hbm_replay_buffer.h"
+#include "modules/units/hbm_replay_buffer.h"
 
 #include <algorithm>
 #include <cstring>
@@ -9,20 +9,20 @@
 
 namespace td3sim::modules {
 
-HbmReplayBuffer::HbmReplayBuffer(const std::string& name, const HbmConfig& config, int64_t capacity,
-                                 int obs_dim, int act_dim, td3::ReplayBuffer* storage)
+HbmReplayBuffer::HbmReplayBuffer(const std::string& name, const HbmConfig& config,
+                                 const UnitContext& context)
     : UnitModel(name),
       config_(config),
-      capacity_(capacity),
-      obs_dim_(obs_dim),
-      act_dim_(act_dim),
-      storage_(storage) {
+      capacity_(context.replay_capacity),
+      obs_dim_(context.obs_dim),
+      act_dim_(context.act_dim),
+      storage_(context.storage) {
   if (config.channels < 1 || config.bytes_per_cycle < 1 || config.latency < 0) {
     throw std::invalid_argument("hbm: channels and bytes_per_cycle >= 1, latency >= 0");
   }
   const double gib = config.capacity_gib * 1024.0 * 1024.0 * 1024.0;
   if (static_cast<double>(storage_bytes()) > gib) {
-    throw std::invalid_argument("hbm: a replay buffer of " + std::to_string(capacity) +
+    throw std::invalid_argument("hbm: a replay buffer of " + std::to_string(capacity_) +
                                 " transitions (" + std::to_string(storage_bytes()) +
                                 " bytes) does not fit in capacity_gib");
   }

@@ -17,7 +17,7 @@ namespace td3sim::modules {
 
 class LfsrNoise : public UnitModel {
  public:
-  LfsrNoise(const std::string& name, const NoiseConfig& config);
+  LfsrNoise(const std::string& name, const NoiseConfig& config, const UnitContext& = {});
   uint64_t cycles(const td3::NoiseOp& op) const;
   // LFSR words for these counts of actions (the power model's): uniforms, indices, normals.
   uint64_t words(uint64_t uniforms, uint64_t indices, uint64_t normals) const {

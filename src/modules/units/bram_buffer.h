@@ -23,7 +23,7 @@ namespace td3sim::modules {
 
 class BramBuffer : public UnitModel {
  public:
-  BramBuffer(const std::string& name, const BramConfig& config);
+  BramBuffer(const std::string& name, const BramConfig& config, const UnitContext& = {});
 
   // Places a named region of `bytes` (throws std::invalid_argument when it does not fit).
   void reserve(const std::string& region, int64_t bytes);

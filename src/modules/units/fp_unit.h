@@ -20,7 +20,7 @@ namespace td3sim::modules {
 
 class FpUnit : public UnitModel {
  public:
-  FpUnit(const std::string& name, const FpUnitConfig& config);
+  FpUnit(const std::string& name, const FpUnitConfig& config, const UnitContext& = {});
   uint64_t cycles(const td3::FpOp& op) const;
   Resources resources(const Costing& k) const override {  // lanes × its fp32 operators
     const ResourceCosts& c = k.resources;

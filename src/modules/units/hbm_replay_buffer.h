@@ -27,10 +27,9 @@ class HbmReplayBuffer : public UnitModel {
  public:
   static constexpr uint64_t kTransitionAddress = 0;
 
-  // A ring of `capacity` transitions of these dimensions; `storage` holds them (null: none).
-  // Throws std::invalid_argument when the ring does not fit in capacity_gib.
-  HbmReplayBuffer(const std::string& name, const HbmConfig& config, int64_t capacity, int obs_dim,
-                  int act_dim, td3::ReplayBuffer* storage);
+  // A ring of the context's replay_capacity transitions of its dimensions; its storage holds
+  // them (null: none). Throws std::invalid_argument when the ring does not fit in capacity_gib.
+  HbmReplayBuffer(const std::string& name, const HbmConfig& config, const UnitContext& context);
 
   uint64_t write_cycles(int64_t bytes) const;
   uint64_t sample_cycles(int64_t transitions, int64_t bytes_per_transition) const;

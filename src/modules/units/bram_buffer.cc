@@ -1,4 +1,4 @@
-#include "modules/bram_buffer.h"
+#include "modules/units/bram_buffer.h"
 
 #include <spdlog/spdlog.h>
 
@@ -9,7 +9,7 @@
 
 namespace td3sim::modules {
 
-BramBuffer::BramBuffer(const std::string& name, const BramConfig& config)
+BramBuffer::BramBuffer(const std::string& name, const BramConfig& config, const UnitContext&)
     : UnitModel(name), config_(config) {
   if (config.capacity_kib < 0 || config.word_bits < 1 || config.ports < 1 || config.latency < 0) {
     throw std::invalid_argument(name +

@@ -1,4 +1,4 @@
-#include "modules/fp_unit.h"
+#include "modules/units/fp_unit.h"
 
 #include <algorithm>
 #include <stdexcept>
@@ -7,7 +7,7 @@
 
 namespace td3sim::modules {
 
-FpUnit::FpUnit(const std::string& name, const FpUnitConfig& config)
+FpUnit::FpUnit(const std::string& name, const FpUnitConfig& config, const UnitContext&)
     : UnitModel(name), config_(config) {
   if (config.multipliers < 1 || config.adders < 1 || config.special_units < 1 || config.lanes < 1 ||
       config.latency < 0) {

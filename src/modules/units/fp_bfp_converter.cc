@@ -1,10 +1,11 @@
-#include "modules/fp_bfp_converter.h"
+#include "modules/units/fp_bfp_converter.h"
 
 #include <stdexcept>
 
 namespace td3sim::modules {
 
-FpBfpConverter::FpBfpConverter(const std::string& name, const ConverterConfig& config)
+FpBfpConverter::FpBfpConverter(const std::string& name, const ConverterConfig& config,
+                               const UnitContext&)
     : UnitModel(name), config_(config) {
   if (config.elements_per_cycle < 1 || config.latency < 0) {
     throw std::invalid_argument("fp_bfp_converter: elements_per_cycle >= 1, latency >= 0");

@@ -20,7 +20,7 @@ namespace td3sim::modules {
 
 class SystolicArray : public UnitModel {
  public:
-  SystolicArray(const std::string& name, const ArrayConfig& config);
+  SystolicArray(const std::string& name, const ArrayConfig& config, const UnitContext& = {});
 
   const ArrayConfig& config() const { return config_; }
   int64_t pe_count() const;  // P·R·C

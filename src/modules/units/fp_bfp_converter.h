@@ -17,7 +17,7 @@ namespace td3sim::modules {
 
 class FpBfpConverter : public UnitModel {
  public:
-  FpBfpConverter(const std::string& name, const ConverterConfig& config);
+  FpBfpConverter(const std::string& name, const ConverterConfig& config, const UnitContext& = {});
   uint64_t cycles(int64_t elements) const;
   // Per lane (element per cycle); none when the PEs are fp32 (nothing to convert).
   Resources resources(const Costing& k) const override {

@@ -1,10 +1,10 @@
-#include "modules/lfsr_noise.h"
+#include "modules/units/lfsr_noise.h"
 
 #include <stdexcept>
 
 namespace td3sim::modules {
 
-LfsrNoise::LfsrNoise(const std::string& name, const NoiseConfig& config)
+LfsrNoise::LfsrNoise(const std::string& name, const NoiseConfig& config, const UnitContext&)
     : UnitModel(name), config_(config) {
   if (config.words_per_cycle < 1 || config.words_per_index < 1 || config.words_per_normal < 1) {
     throw std::invalid_argument("lfsr_noise: words_per_cycle, _index and _normal must be >= 1");

@@ -1,4 +1,4 @@
-#include "modules/systolic_array.h"
+#include "modules/units/systolic_array.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 namespace td3sim::modules {
 
-SystolicArray::SystolicArray(const std::string& name, const ArrayConfig& config)
+SystolicArray::SystolicArray(const std::string& name, const ArrayConfig& config, const UnitContext&)
     : UnitModel(name), config_(config) {
   if (config.shape.rows < 1 || config.shape.cols < 1 || config.count < 1) {
     throw std::invalid_argument("systolic_array: rows, cols and count must be at least 1");
