@@ -10,7 +10,7 @@ target_link_libraries(td3sim_core PUBLIC td3sim_numerics td3sim_td3
 # The accelerator's modules: the SystemC/TLM-2.0 shell of each unit, the controller, the clock,
 # the tracer.
 add_library(td3sim_modules
-  clock.cc
+  kernel_clock.cc
   controller.cc
   report.cc
   tracer.cc
