@@ -148,19 +148,20 @@ TEST_P(Resume, AfterSigintAndSigtermIsBitExact) {
 }
 
 // kill -9 leaves the last periodic checkpoint, taken at a fence, so it resumes bit for bit too.
+// The kill lands once the first periodic checkpoint is on disk (its manifest is written last and
+// atomically), well before the run's end, whatever the machine's load.
 TEST_P(Resume, AfterKill9IsBitExact) {
   const Flow& flow = GetParam();
   const int steps = 2500;
   const std::string every = " --set run.checkpoint_every=500";
   const fs::path straight = fresh(std::string("kill_straight_") + flow.name);
-  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(tiny(straight, steps) + flow.options + every), 0);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const fs::path killed = fresh(std::string("killed_") + flow.name);
-  EXPECT_EQ(shell("timeout --preserve-status -s KILL " + std::to_string(seconds * 0.7) + " " +
-                  TD3SIM_BINARY + " --log-level warn " + tiny(killed, steps) + flow.options +
-                  every + " 2>/dev/null"),
+  const std::string manifest = (killed / "checkpoint" / "manifest.json").string();
+  EXPECT_EQ(shell("sh -c '" + std::string(TD3SIM_BINARY) + " --log-level warn " +
+                  tiny(killed, steps) + flow.options + every + " 2>/dev/null & pid=$!; " +
+                  "while kill -0 $pid 2>/dev/null && [ ! -s " + manifest +
+                  " ]; do sleep 0.01; done; kill -9 $pid 2>/dev/null; wait $pid'"),
             128 + 9);
   ASSERT_FALSE(fs::exists(killed / "summary.json")) << "the run was not killed";
   ASSERT_EQ(run("run --resume " + killed.string()), 0);
