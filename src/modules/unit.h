@@ -65,9 +65,9 @@ struct Costing {
   numerics::NumberFormat pe;  // the PEs' format (the widest of the three GEMMs')
 };
 
-// What every unit reports to the top, through this one interface: its counters, its FPGA
-// resources, and the energy of a window of its counts. The top builds the report, the resource
-// table and the power from a list of these (Td3liteTop::units_), in one place.
+// What every unit reports, through this one interface: its counters, its FPGA resources, and the
+// energy of a window of its counts. The Accelerator (accelerator/accelerator.h) builds the report,
+// the resource table and the power from one list of these, in one place.
 class Accounted {
  public:
   virtual ~Accounted() = default;
