@@ -16,8 +16,7 @@ modules::Targets models(Accelerator& a) {
 }  // namespace
 
 Engine::Engine(const Config& config, td3::Datapath& datapath)
-    : datapath_(datapath),
-      accelerator_(config, datapath),
+    : accelerator_(config, datapath),
       sequencer_(models(accelerator_), nullptr, datapath,
                  config.hw.array.split == modules::Split::heads, config.hw.flow,
                  config.hw.weight_update) {

@@ -66,7 +66,6 @@ class Engine : public env::AgentPort {
   void run_posted(const std::vector<float>* state, bool random, std::vector<float>* action,
                   uint64_t arrival_ps, bool& served);
 
-  td3::Datapath& datapath_;
   Accelerator accelerator_;
   modules::Sequencer sequencer_;  // its timeline sends each request to the unit's model
   uint64_t host_ps_ = 0;
