@@ -1,5 +1,7 @@
 #include "accelerator/engine.h"
 
+#include "env_bridge/environment.h"
+
 namespace td3sim {
 
 using modules::Unit;
@@ -138,6 +140,44 @@ void Engine::fence() {
     host_ps_ = controller_ps() + accelerator_.pcie().transfer(sizeof(uint32_t));
   }
   accelerator_.fence(host_ps_);
+}
+
+// ---- the timing-only estimate ---------------------------------------------------------------
+
+void check_timing_only(const Config& config, const std::string& what) {
+  if (config.hw.host.step_time == "measured") {
+    throw ConfigError(what +
+                      ": hw.host.step_time is measured, and the timing-only mode runs no MuJoCo to "
+                      "measure (allowed: hw.host.step_time=config, which charges "
+                      "env.host_step_us)");
+  }
+}
+
+nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations) {
+  check_timing_only(config, "estimate --timing-only");
+  Config c = config;
+  c.td3.start_steps = static_cast<int>(fill);
+  const env::EnvSpec& spec = env::env_spec(c.env.name);
+  td3::TimingDatapath datapath(c.td3, spec.obs_dim, spec.act_dim);
+  Engine engine(c, datapath);
+  // The host: no MuJoCo; every step returns zeros, and its time is the config's.
+  const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
+  const env::HostStep host = [&zeros](const std::vector<double>&) {
+    env::StepResult r;
+    r.obs = zeros;
+    return r;
+  };
+  std::vector<float> obs(zeros.size(), 0.0f);
+  int64_t step = 0;
+  env::run_host_loop(
+      host, [&zeros] { return zeros; }, engine, obs, step, fill,
+      [&] { return step < fill + iterations; }, [](const env::Iteration&) {});
+  engine.fence();
+  engine.finish();
+  nlohmann::json r = engine.accelerator().report();
+  r["timing_only"] = true;
+  r["engine"] = "plain";
+  return r;
 }
 
 }  // namespace td3sim

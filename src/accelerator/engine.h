@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "accelerator/accelerator.h"
@@ -75,5 +76,17 @@ class Engine : public env::AgentPort {
   std::deque<Posted> posted_;
   bool trained_ = false, unfenced_ = false;
 };
+
+// The timing-only estimate, through the plain engine, in process: `fill` random steps and then
+// `iterations` training iterations of the programs the config gives (td3/program.h), the host
+// charging env.host_step_us per step (no MuJoCo, no training math, no SystemC). It is `td3sim
+// estimate --timing-only --engine plain`'s report, which equals the full model's
+// (tests/cli/engine_test.cc, tests/cli/timing_only_test.cc); the design-space exploration
+// evaluates its points with it. ConfigError when the config asks for a measured host step.
+nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations);
+
+// Throws ConfigError (naming `what`) when `config` cannot be timed without the model: its host
+// step is to be measured (hw.host.step_time: measured).
+void check_timing_only(const Config& config, const std::string& what);
 
 }  // namespace td3sim

@@ -390,7 +390,7 @@ int run_report(const std::string& runs, const std::string& out, const std::strin
 
 int run_dse_command(const std::string& file) {
   const DseConfig dse = load_dse(file);
-  const std::string csv = run_dse(dse, fs::read_symlink("/proc/self/exe").string());
+  const std::string csv = run_dse(dse);
   std::printf("wrote %s\n", csv.c_str());
   return 0;
 }

@@ -12,5 +12,5 @@ add_library(td3sim_experiments
   sweep.cc
 )
 target_include_directories(td3sim_experiments PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(td3sim_experiments PUBLIC td3sim_io td3sim_config
+target_link_libraries(td3sim_experiments PUBLIC td3sim_io td3sim_config td3sim_accelerator
                                          PRIVATE yaml-cpp spdlog::spdlog td3sim_options)

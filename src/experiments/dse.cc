@@ -2,12 +2,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
 
+#include "accelerator/engine.h"
 #include "config/config.h"
-#include "experiments/estimate_child.h"
+#include "env_bridge/environment.h"
 #include "io/run_dir.h"
 
 namespace td3sim {
@@ -27,7 +30,7 @@ std::string csv_field(const std::string& v) {
 
 }  // namespace
 
-std::string run_dse(const DseConfig& d, const std::string& binary) {
+std::string run_dse(const DseConfig& d) {
   // The folder for the results first: a DSE that cannot write them must not run its points.
   fs::create_directories(d.out);
   const std::string path = (fs::path(d.out) / (d.name + ".csv")).string();
@@ -42,26 +45,45 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
     bool fits = false, pareto = false;
   };
   std::vector<Point> points;
+  // Each point's config, composed as `td3sim estimate --env --variant --hw --set` composes it.
+  const std::string run_config = default_config_path();
+  Includes includes;
+  includes.env = find_named_config(run_config, "envs", d.env, "dse " + d.name + ": env");
+  includes.td3 = find_named_config(run_config, "td3", d.variant, "dse " + d.name + ": variant");
+  if (!d.hw.empty()) {
+    includes.hw = find_named_config(run_config, "hw", d.hw, "dse " + d.name + ": hw");
+  }
+  std::set<std::string> environments;  // the environment models already loaded
   std::vector<size_t> index(d.grid.size(), 0);
   size_t total = 1;
   for (const auto& [keys, values] : d.grid) total *= values.size();
+  const auto start = std::chrono::steady_clock::now();
   for (bool more = true; more;) {
     Point p;
-    std::string cmd = "--cpu-iterations 0 --env " + shell_quote(d.env) + " --variant " +
-                      shell_quote(d.variant) + " -n " + std::to_string(d.iterations);
-    if (!d.hw.empty()) cmd += " --hw " + shell_quote(d.hw);
-    for (const auto& [k, v] : d.set) cmd += " --set " + shell_quote(k + "=" + v);
+    std::vector<Override> overrides;
+    for (const auto& [k, v] : d.set) overrides.push_back({k, v, "dse " + d.name + ": set: " + k});
     std::string label;
     for (size_t g = 0; g < d.grid.size(); ++g) {
       const std::string& v = d.grid[g].second[index[g]];
       p.values.push_back(v);
       label += (label.empty() ? "" : ", ") + d.grid[g].first + "=" + v;
       for (const std::string& k : grid_keys(d.grid[g].first)) {
-        cmd += " --set " + shell_quote(k + "=" + v);
+        overrides.push_back({k, v, "dse " + d.name + ": grid: " + k});
       }
     }
-    spdlog::info("dse {}: point {} of {}: {}", d.name, points.size() + 1, total, label);
-    const json r = estimate_in_child(binary, cmd, "dse " + d.name + ": point " + label);
+    spdlog::debug("dse {}: point {} of {}: {}", d.name, points.size() + 1, total, label);
+    json r;
+    try {
+      const Config c = load_config(run_config, overrides, includes);
+      // A bad environment model fails here as in `estimate` (the timing needs only its
+      // dimensions), each model once.
+      if (environments.insert(c.env.name + "\n" + c.env.model).second) {
+        env::Environment::make(c.env);
+      }
+      r = timing_estimate(c, c.td3.batch_size, d.iterations);
+    } catch (const std::exception& e) {
+      throw ConfigError("dse " + d.name + ": point " + label + ": " + e.what());
+    }
     p.fips = r["fips"];
     p.watts = r["power"]["total_w"];
     p.fips_per_w = r["power"]["fips_per_w"];
@@ -99,6 +121,10 @@ std::string run_dse(const DseConfig& d, const std::string& binary) {
     csv += row;
   }
   write_file_atomic(path, csv);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info("dse {}: {} points in {:.2f} s ({:.0f} per second)", d.name, points.size(), seconds,
+               static_cast<double>(points.size()) / std::max(seconds, 1e-9));
   return path;
 }
 

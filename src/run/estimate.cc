@@ -47,11 +47,7 @@ env::HostStep no_host(int obs_dim) {
 }  // namespace
 
 json estimate(const Config& config, const EstimateOptions& options) {
-  if (options.timing_only && config.hw.host.step_time == "measured") {
-    throw ConfigError(
-        "estimate --timing-only: hw.host.step_time is measured, and the timing-only mode runs no "
-        "MuJoCo to measure (allowed: hw.host.step_time=config, which charges env.host_step_us)");
-  }
+  if (options.timing_only) check_timing_only(config, "estimate --timing-only");
   if (options.timing_only && options.cpu_iterations > 0) {
     throw ConfigError(
         "estimate --timing-only: --cpu-iterations times this machine's golden agent, which the "
@@ -67,6 +63,8 @@ json estimate(const Config& config, const EstimateOptions& options) {
         "estimate --engine plain: trace.enabled needs the SystemC kernel's time, which the plain "
         "engine does not keep (allowed: --engine systemc, or trace.enabled=false)");
   }
+  if (options.timing_only && plain)
+    return timing_estimate(config, options.fill, options.iterations);
   if (!options.timing_only) check_memory(config);
   Config c = config;
   c.td3.start_steps = static_cast<int>(options.fill);

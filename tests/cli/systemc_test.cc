@@ -392,6 +392,16 @@ TEST(SystemC, DseEstimatesEveryGridPointAndMarksTheParetoFront) {
     EXPECT_EQ(p[10], dominated ? 0 : 1);
   }
   EXPECT_EQ(rows[0][10], 1) << "the fewest DSPs is always on the front";
+  // A point's row is the full model's estimate of it (the DSE times it with the plain engine).
+  const std::string full = capture(
+      "estimate --json --cpu-iterations 0 --env hopper --variant bfp12 -n 4 --set td3.hidden=[8,8]"
+      " --set td3.batch_size=8 --set hw.array.rows=8 --set hw.array.cols=8 --set hw.array.count=2",
+      &code);
+  ASSERT_EQ(code, 0);
+  const nlohmann::json r = nlohmann::json::parse(full);
+  EXPECT_NEAR(rows[3][2], r["fips"].get<double>(), 1e-5 * r["fips"].get<double>());
+  EXPECT_NEAR(rows[3][3], r["power"]["total_w"].get<double>(), 1e-5 * rows[3][3]);  // %.6g
+  EXPECT_EQ(rows[3][8], r["resources"]["total"]["dsp"].get<double>());
 }
 
 // ---- bit identity with the golden agent -------------------------------------------------------
