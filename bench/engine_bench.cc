@@ -37,7 +37,7 @@ void BM_PlainEngineEstimate(benchmark::State& state) {
   for (auto _ : state) {
     const nlohmann::json r = td3sim::estimate(config, options);
     fips = r["fips"].get<double>();
-    benchmark::ClobberMemory();  // (DoNotOptimize on a double passes it through a GPR)
+    benchmark::ClobberMemory();  // (benchmark::DoNotOptimize(fips) corrupted it with this GCC)
   }
   state.SetLabel(std::string(kDesigns[state.range(0)]) + " fips=" + std::to_string(fips));
   state.counters["designs/s"] =

@@ -160,17 +160,11 @@ nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t itera
   const env::EnvSpec& spec = env::env_spec(c.env.name);
   td3::TimingDatapath datapath(c.td3, spec.obs_dim, spec.act_dim);
   Engine engine(c, datapath);
-  // The host: no MuJoCo; every step returns zeros, and its time is the config's.
   const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
-  const env::HostStep host = [&zeros](const std::vector<double>&) {
-    env::StepResult r;
-    r.obs = zeros;
-    return r;
-  };
   std::vector<float> obs(zeros.size(), 0.0f);
   int64_t step = 0;
   env::run_host_loop(
-      host, [&zeros] { return zeros; }, engine, obs, step, fill,
+      env::timing_only_host(spec.obs_dim), [&zeros] { return zeros; }, engine, obs, step, fill,
       [&] { return step < fill + iterations; }, [](const env::Iteration&) {});
   engine.fence();
   engine.finish();

@@ -11,6 +11,14 @@ std::vector<double> to_double(const std::vector<float>& v) {
   return {v.begin(), v.end()};
 }
 
+HostStep timing_only_host(int obs_dim) {
+  return [obs_dim](const std::vector<double>&) {
+    StepResult r;
+    r.obs.assign(static_cast<size_t>(obs_dim), 0.0);
+    return r;
+  };
+}
+
 Iteration full_iteration(Environment& env, AgentPort& port, const std::vector<float>& obs,
                          int64_t step, int64_t start_steps) {
   return full_iteration([&env](const std::vector<double>& a) { return env.step(a); }, port, obs,

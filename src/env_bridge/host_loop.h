@@ -57,6 +57,9 @@ struct Iteration {
 
 // What the host steps: MuJoCo (an Environment), or, in the timing-only mode, nothing.
 using HostStep = std::function<StepResult(const std::vector<double>& action)>;
+// The timing-only mode's host: no MuJoCo; every step returns a zero observation of `obs_dim`
+// (its time is the config's, env.host_step_us).
+HostStep timing_only_host(int obs_dim);
 
 // One full iteration at environment step `step` (0-based) from observation `obs`; the first
 // `start_steps` steps act at random and do not train.

@@ -11,7 +11,8 @@ namespace td3sim::modules {
 
 class KernelClock : public ClockDomain {
  public:
-  KernelClock(const ClockDomain& clock) : ClockDomain(clock) {}  // NOLINT: a view of the same
+  // Implicit: any clock domain can be given where a kernel clock is wanted.
+  KernelClock(const ClockDomain& clock) : ClockDomain(clock) {}  // NOLINT(runtime/explicit)
   sc_core::sc_time period() const { return time(1); }
   sc_core::sc_time time(uint64_t cycles) const { return sc_core::sc_time::from_value(ps(cycles)); }
   // Whole cycles in t (t is a multiple of the period when it was made by time()).

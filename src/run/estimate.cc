@@ -34,16 +34,6 @@ void fill_and_train(const env::HostStep& host, const std::function<std::vector<d
   env::run_host_loop(host, reset, port, obs, step, fill, more, [](const env::Iteration&) {});
 }
 
-// The host of the timing-only mode: no MuJoCo; every step returns zeros, and its time is the
-// config's (env.host_step_us).
-env::HostStep no_host(int obs_dim) {
-  return [obs_dim](const std::vector<double>&) {
-    env::StepResult r;
-    r.obs.assign(static_cast<size_t>(obs_dim), 0.0);
-    return r;
-  };
-}
-
 }  // namespace
 
 json estimate(const Config& config, const EstimateOptions& options) {
@@ -85,8 +75,8 @@ json estimate(const Config& config, const EstimateOptions& options) {
     if (options.timing_only) {
       const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
       fill_and_train(
-          no_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), port, options.fill,
-          options.iterations);
+          env::timing_only_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), port,
+          options.fill, options.iterations);
     } else {
       fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
                      [&] { return env->reset(); }, to_float(env->reset(c.seed)), port, options.fill,

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli/run_results.h"
+#include "cli/shipped_designs.h"
 
 namespace td3sim {
 namespace {
@@ -40,19 +41,11 @@ void expect_same_report(const std::string& args) {
   EXPECT_EQ(plain.size(), systemc.size()) << args;
 }
 
-const char* const kDesigns[] = {
-    "",
-    "--hw literal",
-    "--hw u50/td3_ori --variant td3_ori",
-    "--hw u50/ts1 --variant ts1",
-    "--hw u50/bfp24 --variant bfp24",
-    "--hw u50/bfp12 --variant bfp12",
-    "--hw u50/td3lite --variant bfp12_ts1",
-};
-const char* const kRobots[] = {"hopper", "half_cheetah", "walker2d", "ant"};
+using testing_support::kRobots;
+using testing_support::kShippedDesigns;
 
 TEST(PlainEngine, GivesTheSystemcModelsReportOnEveryShippedDesign) {
-  for (const char* design : kDesigns) {
+  for (const char* design : kShippedDesigns) {
     for (const char* robot : kRobots) {
       expect_same_report(std::string("--timing-only -n 6 --env ") + robot + " " + design);
     }

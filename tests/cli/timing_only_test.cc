@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/run_results.h"
+#include "cli/shipped_designs.h"
 
 namespace td3sim {
 namespace {
@@ -21,21 +22,11 @@ json estimate(const std::string& args) {
   return code == 0 ? json::parse(out) : json::object();
 }
 
-// The shipped designs: the default, the literal reading of the paper, and the calibrated U50
-// designs of Tables III-IV with their agents.
-const char* const kDesigns[] = {
-    "",
-    "--hw literal",
-    "--hw u50/td3_ori --variant td3_ori",
-    "--hw u50/ts1 --variant ts1",
-    "--hw u50/bfp24 --variant bfp24",
-    "--hw u50/bfp12 --variant bfp12",
-    "--hw u50/td3lite --variant bfp12_ts1",
-};
-const char* const kRobots[] = {"hopper", "half_cheetah", "walker2d", "ant"};
+using testing_support::kRobots;
+using testing_support::kShippedDesigns;
 
 TEST(TimingOnly, GivesTheFullModelsCyclesFipsResourcesAndPowerOnEveryShippedDesign) {
-  for (const char* design : kDesigns) {
+  for (const char* design : kShippedDesigns) {
     for (const char* robot : kRobots) {
       const std::string args = std::string("--env ") + robot + " " + design;
       json full = estimate(args + " --cpu-iterations 0");
