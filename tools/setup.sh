@@ -15,11 +15,12 @@ packages=(
   libeigen3-dev libspdlog-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libpagmo-dev            # pagmo2 2.18: NSGA-II and hypervolumes for `td3sim dse`
+  pybind11-dev python3-dev python3-numpy  # the Python module (python/, docs/python.md)
   clang-format
 )
 for arg in "$@"; do
   case "$arg" in
-    --test) packages+=(python3 python3-numpy python3-torch python3-matplotlib) ;;
+    --test) packages+=(python3 python3-numpy python3-torch python3-matplotlib python3-pytest python3-yaml) ;;
     --report) packages+=(python3 python3-numpy python3-matplotlib) ;;
     --bench) packages+=(python3 python3-numpy python3-torch libopenblas0-openmp) ;;
     *) echo "setup.sh: unknown option '$arg' (allowed: --test, --report, --bench)" >&2; exit 2 ;;

@@ -22,6 +22,9 @@ inline std::string option_name(const std::string& flags) {
 struct ConfigOptions {
   std::string config_path = default_config_path();
   std::string config_option = "--config";  // what named config_path, for messages
+  // What names the others in messages (the Python module names its arguments).
+  std::string env_option = "--env", variant_option = "--variant", hw_option = "--hw",
+              set_option = "--set";
   std::string env;
   std::string variant;
   std::string hw;
@@ -61,22 +64,22 @@ struct ConfigOptions {
     for (const std::string& s : sets) {
       const size_t eq = s.find('=');
       if (eq == std::string::npos || eq == 0) {
-        throw ConfigError("--set " + printable(s) +
+        throw ConfigError(set_option + " " + printable(s) +
                           ": expected KEY=VALUE (for example env.name=ant)");
       }
-      all.push_back({s.substr(0, eq), s.substr(eq + 1), "--set " + printable(s)});
+      all.push_back({s.substr(0, eq), s.substr(eq + 1), set_option + " " + printable(s)});
     }
     if (const std::string problem = path_problem(config_path); !problem.empty()) {
       throw ConfigError(config_option + " " + printable(config_path, 40) + ": " + problem);
     }
     Includes includes;
-    if (!env.empty()) includes.env = find_env_config(config_path, env, "--env");
+    if (!env.empty()) includes.env = find_env_config(config_path, env, env_option);
     if (!variant.empty()) {
-      includes.td3 =
-          find_named_config(config_path, "td3", variant, "--variant " + printable(variant, 40));
+      includes.td3 = find_named_config(config_path, "td3", variant,
+                                       variant_option + " " + printable(variant, 40));
     }
     if (!hw.empty()) {
-      includes.hw = find_named_config(config_path, "hw", hw, "--hw " + printable(hw, 40));
+      includes.hw = find_named_config(config_path, "hw", hw, hw_option + " " + printable(hw, 40));
     }
     return load_config(config_path, all, includes);
   }

@@ -233,7 +233,13 @@ std::string yaml_text(const YAML::Node& node) {
 using namespace config_detail;
 
 std::string default_config_dir() {
-  return TD3SIM_CONFIG_DIR;
+  // The source tree's while it is there (a build), else where `cmake --install` put them.
+  static const std::string dir = [] {
+    std::error_code ec;
+    if (fs::is_regular_file(TD3SIM_CONFIG_DIR "/default.yaml", ec)) return TD3SIM_CONFIG_DIR;
+    return TD3SIM_INSTALLED_DATA_DIR "/configs";
+  }();
+  return dir;
 }
 std::string default_config_path() {
   return default_config_dir() + "/default.yaml";

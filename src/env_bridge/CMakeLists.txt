@@ -6,7 +6,8 @@ add_library(td3sim_env
   robots.cc
 )
 target_include_directories(td3sim_env PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_compile_definitions(td3sim_env PRIVATE TD3SIM_MODEL_DIR="${TD3SIM_MODEL_DIR}")
+target_compile_definitions(td3sim_env PRIVATE TD3SIM_MODEL_DIR="${TD3SIM_MODEL_DIR}"
+                                          TD3SIM_INSTALLED_DATA_DIR="${TD3SIM_INSTALLED_DATA_DIR}")
 target_link_libraries(td3sim_env PUBLIC td3sim_numerics td3sim_td3
                                  PRIVATE mujoco::mujoco td3sim_options)
 

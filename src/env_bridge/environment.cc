@@ -56,7 +56,13 @@ mjModel* load_model(const std::string& path) {
 }  // namespace
 
 std::string default_models_dir() {
-  return TD3SIM_MODEL_DIR;
+  // The source tree's while it is there (a build), else where `cmake --install` put them.
+  static const std::string dir = [] {
+    std::error_code ec;
+    if (std::filesystem::is_directory(TD3SIM_MODEL_DIR, ec)) return TD3SIM_MODEL_DIR;
+    return TD3SIM_INSTALLED_DATA_DIR "/models";
+  }();
+  return dir;
 }
 
 Environment::Environment(const EnvSpec& spec, const EnvConfig& config,

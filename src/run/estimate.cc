@@ -22,12 +22,15 @@ using env::to_float;
 namespace {
 
 // `fill` random start steps, then `iterations` training steps, through `port`: the loop of
-// estimate and of the CPU baseline (`at_fill` runs when the fill is done).
+// estimate and of the CPU baseline (`at_fill` runs when the fill is done). Throws
+// EstimateStopped once `stop` is set.
 void fill_and_train(const env::HostStep& host, const std::function<std::vector<double>()>& reset,
                     std::vector<float> obs, env::AgentPort& port, int64_t fill, int64_t iterations,
-                    const std::function<void()>& at_fill = {}) {
+                    const std::function<void()>& at_fill = {},
+                    const std::atomic<bool>* stop = nullptr) {
   int64_t step = 0;
   auto more = [&] {
+    if (stop != nullptr && stop->load()) throw EstimateStopped();
     if (step == fill && at_fill) at_fill();
     return step < fill + iterations;
   };
@@ -76,11 +79,11 @@ json estimate(const Config& config, const EstimateOptions& options) {
       const std::vector<double> zeros(static_cast<size_t>(spec.obs_dim), 0.0);
       fill_and_train(
           env::timing_only_host(spec.obs_dim), [&] { return zeros; }, to_float(zeros), port,
-          options.fill, options.iterations);
+          options.fill, options.iterations, {}, options.stop);
     } else {
       fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
                      [&] { return env->reset(); }, to_float(env->reset(c.seed)), port, options.fill,
-                     options.iterations);
+                     options.iterations, {}, options.stop);
     }
     port.fence();
   };

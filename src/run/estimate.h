@@ -2,8 +2,10 @@
 // `td3sim estimate` and this machine's CPU baseline: a short fill and a few full iterations
 // through the SystemC model (or the golden agent alone), reported, with no run directory.
 
+#include <atomic>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 
 #include "config/config.h"
@@ -18,6 +20,14 @@ struct EstimateOptions {
   // systemc: the SystemC model; plain: the same models timed by the plain engine
   // (accelerator/engine.h), with no SystemC kernel and no trace.
   std::string engine = "systemc";
+  // Set (by a signal handler): the estimate stops between two steps and throws EstimateStopped.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// An estimate stopped by EstimateOptions::stop; it has no result.
+class EstimateStopped : public std::runtime_error {
+ public:
+  EstimateStopped() : std::runtime_error("estimate: stopped") {}
 };
 
 // `td3sim estimate`: `fill` random steps into the replay buffer, then `iterations` full
