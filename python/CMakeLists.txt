@@ -32,7 +32,9 @@ endforeach()
 add_custom_target(td3sim_python_package ALL DEPENDS ${copied})
 add_dependencies(td3sim_python td3sim_python_package)
 
-set(TD3SIM_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE PATH
+# Debian's interpreter looks in <prefix>/lib/python3.X/dist-packages for /usr and /usr/local.
+set(TD3SIM_PYTHON_INSTALL_DIR
+    "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages" CACHE PATH
     "where cmake --install puts the package td3sim (relative: under the prefix)")
 install(TARGETS td3sim_python LIBRARY DESTINATION ${TD3SIM_PYTHON_INSTALL_DIR}/td3sim)
 install(FILES ${package_sources} DESTINATION ${TD3SIM_PYTHON_INSTALL_DIR}/td3sim)
