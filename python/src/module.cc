@@ -379,10 +379,15 @@ Eigen::Map<const numerics::Matrix> matrix_of(const FloatArray& x, const char* na
                     "-D array (allowed: 1-D, one row; or 2-D)");
 }
 
-FloatArray array_like(const numerics::Matrix& m, const FloatArray& like) {
-  FloatArray out(std::vector<py::ssize_t>(like.shape(), like.shape() + like.ndim()));
-  std::memcpy(out.mutable_data(), m.data(), sizeof(float) * m.size());
-  return out;
+// `m` as a NumPy array of `shape` that owns its storage: no copy.
+FloatArray owning_array(numerics::Matrix&& m, std::vector<py::ssize_t> shape) {
+  auto* owned = new numerics::Matrix(std::move(m));
+  py::capsule free(owned, [](void* p) { delete static_cast<numerics::Matrix*>(p); });
+  return FloatArray(std::move(shape), owned->data(), free);
+}
+
+std::vector<py::ssize_t> shape_of(const FloatArray& x) {
+  return {x.shape(), x.shape() + x.ndim()};
 }
 
 FloatArray quantize(const FloatArray& x, const numerics::NumberFormat& format,
@@ -392,17 +397,17 @@ FloatArray quantize(const FloatArray& x, const numerics::NumberFormat& format,
   if (format.rounding == numerics::Rounding::stochastic && !seed) {
     throw ConfigError("rounding 'stochastic': needs a seed (allowed: seed=INTEGER)");
   }
-  numerics::Matrix out;
+  numerics::Matrix result;
   {
     py::gil_scoped_release release;
     if (seed) {
       numerics::Rng rng(*seed);
-      numerics::fake_quantize(m, format, role, rng, out);
+      numerics::fake_quantize(m, format, role, rng, result);
     } else {
-      numerics::fake_quantize(m, format, role, out);
+      numerics::fake_quantize(m, format, role, result);
     }
   }
-  return array_like(out, x);
+  return owning_array(std::move(result), shape_of(x));
 }
 
 // Seconds per quantization of `x` in C++ alone (bench/python_bench.py).
@@ -481,9 +486,8 @@ FloatArray gemm(const FloatArray& a, const FloatArray& b, const numerics::Number
       c = numerics::gemm(A, B, f);
     }
   }
-  FloatArray out({c.rows(), c.cols()});
-  std::memcpy(out.mutable_data(), c.data(), sizeof(float) * c.size());
-  return out;
+  const py::ssize_t rows = c.rows(), cols = c.cols();
+  return owning_array(std::move(c), {rows, cols});
 }
 
 // The td3sim command line beside this module: the build tree's, else the installed one.
