@@ -120,6 +120,9 @@ int run_learning(const ConfigOptions& options, const std::string& resume_dir, bo
     check_memory(config);
   } else {
     config = options.load();
+    if (const std::string note = options.design_note(); !note.empty()) {
+      spdlog::info("run: {}", note);
+    }
     env::Environment::make(config.env);  // a bad model fails before any output
     check_memory(config);
     dir = prepare_run_dir(config, "run", force);
@@ -179,6 +182,9 @@ int run_rollout(const ConfigOptions& options, bool force) {
 
 int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options, bool as_json) {
   const Config config = options.load();
+  if (const std::string note = options.design_note(); !note.empty()) {
+    spdlog::info("estimate: {}", note);
+  }
   if (!estimate_options.timing_only) {
     env::Environment::make(config.env);  // a bad model fails before anything runs
   }

@@ -80,8 +80,23 @@ struct ConfigOptions {
     }
     if (!hw.empty()) {
       includes.hw = find_named_config(config_path, "hw", hw, hw_option + " " + printable(hw, 40));
+    } else {
+      includes.hw = default_design(config_path, variant);
     }
     return load_config(config_path, all, includes);
+  }
+
+  // Which hardware a --variant without --hw runs on, in a line for the log; "" without
+  // --variant or with --hw.
+  std::string design_note() const {
+    if (variant.empty() || !hw.empty()) return "";
+    const std::string design = default_design(config_path, variant);
+    if (!design.empty()) {
+      return "variant " + variant + " on its calibrated design " + calibrated_design(variant) +
+             " (" + design + "; " + hw_option + " NAME picks another)";
+    }
+    return "variant " + variant + " on the run config's hardware (the hw: of " + config_path +
+           "; it has no calibrated design of its own; " + hw_option + " NAME picks one)";
   }
 };
 

@@ -327,6 +327,36 @@ std::string find_named_config(const std::string& run_config, const std::string& 
                     ")");
 }
 
+std::string calibrated_design(const std::string& variant) {
+  // The shipped calibration names each design's variant (designs: NAME: {variant: V}) and writes
+  // the designs into its out: folder, configs/hw/u50/.
+  static const std::vector<std::pair<std::string, std::string>> designs = [] {
+    std::vector<std::pair<std::string, std::string>> found;
+    const std::string file = default_config_dir() + "/calibration/u50.yaml";
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) return found;
+    const YAML::Node root = YAML::LoadFile(file);  // shipped, and checked by its own tests
+    for (const auto& design : root["designs"]) {
+      const std::string name = design.first.as<std::string>();
+      if (fs::is_regular_file(default_config_dir() + "/hw/u50/" + name + ".yaml", ec)) {
+        found.emplace_back(design.second["variant"].as<std::string>(), "u50/" + name);
+      }
+    }
+    return found;
+  }();
+  for (const auto& [v, design] : designs) {
+    if (v == variant) return design;
+  }
+  return "";
+}
+
+std::string default_design(const std::string& run_config, const std::string& variant) {
+  std::error_code ec;
+  if (variant.empty() || !fs::equivalent(run_config, default_config_path(), ec)) return "";
+  const std::string design = calibrated_design(variant);
+  return design.empty() ? "" : default_config_dir() + "/hw/" + design + ".yaml";
+}
+
 std::string find_env_config(const std::string& run_config, const std::string& name,
                             const std::string& option) {
   const std::string source = option + " " + printable(name, 40);

@@ -128,6 +128,14 @@ Config load_config(const std::string& path, const std::vector<Override>& overrid
 std::string find_named_config(const std::string& run_config, const std::string& folder,
                               const std::string& name, const std::string& source);
 
+// The calibrated design of a shipped variant, as an --hw name: the design of the shipped
+// calibration (configs/calibration/u50.yaml) whose variant it is ("u50/td3_ori" for td3_ori,
+// "u50/td3lite" for bfp12_ts1); "" for a variant without one (bfp10, ts2, ...).
+std::string calibrated_design(const std::string& variant);
+// The accelerator config a run of `variant` gets when no --hw is given: on the shipped default
+// run config, the variant's calibrated design where it has one; else "" (the run config's).
+std::string default_design(const std::string& run_config, const std::string& variant);
+
 // The same for an environment named by a command-line `option` (--env): first ConfigError
 // "<option> NAME: unknown environment ... (allowed: ...)" when td3sim has no such environment.
 std::string find_env_config(const std::string& run_config, const std::string& name,

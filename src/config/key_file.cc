@@ -227,6 +227,7 @@ SweepConfig load_sweep(const std::string& path) {
             find_named_config(run_config, "envs", env, f.where("envs") + ": envs: '" + env + "'");
         includes.td3 = find_named_config(run_config, "td3", variant,
                                          f.where("variants") + ": variants: '" + variant + "'");
+        includes.hw = default_design(run_config, variant);  // as `td3sim run --variant` does
         load_config(run_config, overrides, includes);
       } catch (const ConfigError& e) {
         const std::string message = e.what();

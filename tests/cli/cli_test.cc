@@ -218,7 +218,8 @@ TEST(Cli, RunWarnsOfNoTrainingAndOfADesignThatDoesNotFitAndEndsWithASummary) {
   EXPECT_NE(random.out.find("FIPS/W; fits the Alveo U50\n"), std::string::npos) << random.out;
 
   // fp32 PEs on TD3lite's design: over the U50's LUTs.
-  const Result ori = run("run" + tiny + " --variant td3_ori --set td3.start_steps=100 --out " +
+  const Result ori = run("run" + tiny +
+                         " --variant td3_ori --hw u50/td3lite --set td3.start_steps=100 --out " +
                          (dir / "ori").string());
   ASSERT_EQ(ori.code, 0) << ori.err;
   EXPECT_EQ(ori.err.find("no training iteration runs"), std::string::npos) << ori.err;
@@ -227,7 +228,8 @@ TEST(Cli, RunWarnsOfNoTrainingAndOfADesignThatDoesNotFitAndEndsWithASummary) {
       << ori.err;
   EXPECT_NE(ori.out.find("DOES NOT FIT the Alveo U50\n"), std::string::npos) << ori.out;
   const Result estimate = run(
-      "estimate --env hopper --variant td3_ori -n 1 --cpu-iterations 0 --set td3.hidden=[16,16]");
+      "estimate --env hopper --variant td3_ori --hw u50/td3lite -n 1 --cpu-iterations 0 --set "
+      "td3.hidden=[16,16]");
   ASSERT_EQ(estimate.code, 0) << estimate.err;
   EXPECT_NE(estimate.err.find("[warning] estimate: the design does not fit the Alveo U50: "),
             std::string::npos)
@@ -245,6 +247,41 @@ TEST(Cli, RunWarnsOfNoTrainingAndOfADesignThatDoesNotFitAndEndsWithASummary) {
   EXPECT_NE(resumed.err.find("[info] run: resumed at step 200 of 300 (episode "), std::string::npos)
       << resumed.err;
   EXPECT_NE(resumed.err.find(" steps/s "), std::string::npos) << "the rate names its unit";
+}
+
+// A variant without --hw runs on its own calibrated design, and says so; one without such a
+// design keeps the run config's hardware; --hw and another run config keep theirs.
+TEST(Cli, AVariantWithoutHwRunsOnItsCalibratedDesign) {
+  auto hw_of = [](const std::string& args) {
+    const Result r = run("config " + args);
+    EXPECT_EQ(r.code, 0) << r.err;
+    const size_t hw = r.out.find("\nhw:\n");
+    return r.out.substr(hw, r.out.find("\ntd3:\n") - hw);  // the hw: section alone
+  };
+  const std::string lite = hw_of(""), ori = hw_of("--hw u50/td3_ori");
+  ASSERT_NE(lite, ori);
+  EXPECT_EQ(hw_of("--variant td3_ori"), ori);
+  EXPECT_EQ(hw_of("--variant bfp12_ts1"), lite);
+  EXPECT_EQ(hw_of("--variant ts1"), hw_of("--hw u50/ts1"));
+  EXPECT_EQ(hw_of("--variant bfp24"), hw_of("--hw u50/bfp24"));
+  EXPECT_EQ(hw_of("--variant bfp10"), lite) << "no calibrated design: the run config's";
+  EXPECT_EQ(hw_of("--variant td3_ori --hw u50/td3lite"), lite);
+  const fs::path dir = fresh_dir("variant_design");
+  fs::create_directories(dir);
+  std::ofstream(dir / "run.yaml") << "include: " TD3SIM_CONFIGS "/default.yaml\n";
+  EXPECT_EQ(hw_of("--config " + (dir / "run.yaml").string() + " --variant td3_ori"), lite)
+      << "a run config of one's own keeps its hardware";
+
+  const Result estimate = run("--log-level info estimate --variant td3_ori --timing-only -n 2");
+  ASSERT_EQ(estimate.code, 0) << estimate.err;
+  EXPECT_NE(estimate.err.find("[info] estimate: variant td3_ori on its calibrated design "
+                              "u50/td3_ori ("),
+            std::string::npos)
+      << estimate.err;
+  EXPECT_EQ(estimate.err.find("does not fit"), std::string::npos) << estimate.err;
+  const Result other = run("--log-level info estimate --variant bfp10 --timing-only -n 2");
+  EXPECT_NE(other.err.find("variant bfp10 on the run config's hardware"), std::string::npos)
+      << other.err;
 }
 
 }  // namespace
