@@ -67,3 +67,8 @@ def test_bad_input_is_one_line_naming_the_key(kwargs, words):
     for w in words:
         assert w in message
     assert isinstance(e.value, ValueError)
+
+
+def test_a_variant_without_hw_gets_its_calibrated_design():
+    assert td3sim.config(variant="td3_ori")["hw"] == td3sim.config(hw="u50/td3_ori")["hw"]
+    assert td3sim.config(variant="bfp10")["hw"] == td3sim.config()["hw"]

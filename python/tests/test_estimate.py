@@ -59,7 +59,7 @@ def test_full_estimate_equals_the_command(design):
 
 def test_a_design_that_does_not_fit_warns():
     with pytest.warns(UserWarning, match="does not fit the Alveo U50: .*lut 3[0-9]{2}%"):
-        r = td3sim.estimate(variant="td3_ori", timing_only=True, iterations=5)
+        r = td3sim.estimate(variant="td3_ori", hw="u50/td3lite", timing_only=True, iterations=5)
     assert r["resources"]["fits"] is False
 
 
