@@ -218,18 +218,18 @@ TEST(Cli, RunWarnsOfNoTrainingAndOfADesignThatDoesNotFitAndEndsWithASummary) {
   EXPECT_NE(random.out.find("FIPS/W; fits the Alveo U50\n"), std::string::npos) << random.out;
 
   // fp32 PEs on TD3lite's design: over the U50's LUTs.
-  const Result ori = run("run" + tiny +
-                         " --variant td3_ori --hw u50/td3lite --set td3.start_steps=100 --out " +
-                         (dir / "ori").string());
+  const Result ori =
+      run("run" + tiny + " --variant td3_ori --hw u50/td3lite --set td3.start_steps=100 --out " +
+          (dir / "ori").string());
   ASSERT_EQ(ori.code, 0) << ori.err;
   EXPECT_EQ(ori.err.find("no training iteration runs"), std::string::npos) << ori.err;
   EXPECT_NE(ori.err.find("[warning] run: the design does not fit the Alveo U50: "),
             std::string::npos)
       << ori.err;
   EXPECT_NE(ori.out.find("DOES NOT FIT the Alveo U50\n"), std::string::npos) << ori.out;
-  const Result estimate = run(
-      "estimate --env hopper --variant td3_ori --hw u50/td3lite -n 1 --cpu-iterations 0 --set "
-      "td3.hidden=[16,16]");
+  const Result estimate =
+      run("estimate --env hopper --variant td3_ori --hw u50/td3lite -n 1 --cpu-iterations 0 --set "
+          "td3.hidden=[16,16]");
   ASSERT_EQ(estimate.code, 0) << estimate.err;
   EXPECT_NE(estimate.err.find("[warning] estimate: the design does not fit the Alveo U50: "),
             std::string::npos)
