@@ -198,6 +198,9 @@ int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options,
   if (const std::string refusal = r["clock"]["refusal"]; !refusal.empty()) {
     spdlog::warn("estimate: {}", refusal);
   }
+  if (r.contains("trace_files")) {
+    spdlog::info("estimate: {}", trace_note(r["trace_files"].get<std::vector<std::string>>()));
+  }
   if (as_json) {
     std::printf("%s\n", r.dump(2).c_str());
     return 0;

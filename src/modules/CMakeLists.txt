@@ -19,5 +19,5 @@ add_library(td3sim_modules
 )
 target_include_directories(td3sim_modules PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(td3sim_modules PUBLIC td3sim_core td3sim_numerics td3sim_td3 PkgConfig::SystemC
-                                     PRIVATE spdlog::spdlog
+                                     PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json
                                      td3sim_options)

@@ -19,20 +19,77 @@ std::vector<std::string> trace_units() {
   return names;
 }
 
-std::vector<std::string> trace_values() {
-  return {"phase",
-          "stage",
-          "op",
-          "hbm_bytes_in_flight",
-          "pcie_bytes_in_flight",
-          "weight_buffer_bytes",
-          "intermediate_buffer_bytes",
-          "gradient_buffer_bytes"};
+std::vector<TraceSignal> trace_values() {
+  std::vector<std::string> phases = {"idle"}, stages = {"none"};
+  for (int p = 0; p < td3::kPhaseCount; ++p) phases.push_back(td3::phase_name(td3::Phase(p)));
+  phases.push_back("host_step");
+  for (int s = 0; s < td3::kStageCount; ++s) stages.push_back(td3::stage_name(td3::Stage(s)));
+  return {{"controller", "phase", phases},
+          {"controller", "stage", stages},
+          {"controller",
+           "op",
+           {"none", "forward_gemm", "backward_gemm", "gradient_gemm", "loss", "weight_update",
+            "random_numbers", "replay_sample"}},
+          {"hbm_replay_buffer", "bytes_in_flight", {}},
+          {"pcie", "bytes_in_flight", {}},
+          {"weight_buffer", "bytes", {}},
+          {"intermediate_buffer", "bytes", {}},
+          {"gradient_buffer", "bytes", {}}};
+}
+
+std::vector<std::string> trace_order() {
+  return {"host",
+          "pcie",
+          "controller",
+          "lfsr_noise",
+          "hbm_replay_buffer",
+          "fp_bfp_converter",
+          "systolic_array",
+          "weight_buffer",
+          "intermediate_buffer",
+          "gradient_buffer",
+          "loss_unit",
+          "wuu"};
 }
 
 namespace {
 
 constexpr int64_t kWord = sizeof(float);
+
+// What an op works on, for the trace events: "critic forward 256x17*17x256".
+std::string shape_of(const OpRequest& r) {
+  char text[160];
+  switch (r.kind) {
+    case OpRequest::Kind::gemm: {
+      const char* kind = r.gemm.kind == td3::GemmKind::forward    ? "forward"
+                         : r.gemm.kind == td3::GemmKind::backward ? "backward"
+                                                                  : "gradient";
+      std::snprintf(text, sizeof text, "%s %s %lldx%lld*%lldx%lld", td3::net_name(r.gemm.net), kind,
+                    static_cast<long long>(r.gemm.m), static_cast<long long>(r.gemm.k),
+                    static_cast<long long>(r.gemm.k), static_cast<long long>(r.gemm.n));
+      break;
+    }
+    case OpRequest::Kind::fp:
+      std::snprintf(text, sizeof text, "%s %lld elements", td3::net_name(r.fp.net),
+                    static_cast<long long>(r.fp.elements));
+      break;
+    case OpRequest::Kind::noise:
+      std::snprintf(text, sizeof text, "%lld uniforms, %lld indices, %lld normals",
+                    static_cast<long long>(r.noise.uniforms),
+                    static_cast<long long>(r.noise.indices),
+                    static_cast<long long>(r.noise.normals));
+      break;
+    case OpRequest::Kind::sample:
+      std::snprintf(text, sizeof text, "%lld transitions of %lld bytes",
+                    static_cast<long long>(r.sample.transitions),
+                    static_cast<long long>(r.sample.bytes_per_transition));
+      break;
+    case OpRequest::Kind::convert:
+      std::snprintf(text, sizeof text, "%lld values", static_cast<long long>(r.elements));
+      break;
+  }
+  return text;
+}
 
 }  // namespace
 
@@ -80,14 +137,15 @@ Targets Controller::proxy_targets() {
   return t;
 }
 
-uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset) {
+uint64_t Controller::transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset,
+                               const OpRequest* op) {
   const uint64_t start = local_ + offset;  // the unit sees the request's time as its delay
   sc_time delay = clock_.time(start);
   units[static_cast<size_t>(u)]->b_transport(p, delay);
   const uint64_t cycles = clock_.cycles(delay) - start;
   if (tracer_ && cycles > 0) {
     tracer_->busy(static_cast<int>(u), now() + clock_.time(offset),
-                  now() + clock_.time(offset + cycles));
+                  now() + clock_.time(offset + cycles), op ? shape_of(*op) : "");
   }
   return cycles;
 }
@@ -101,7 +159,7 @@ Status Controller::send(Unit u, OpRequest& r, uint64_t& cycles) {
   OpExtension& ext = op_.ext();
   static_cast<OpRequest&>(ext) = r;
   tlm::tlm_generic_payload& p = op_.payload();
-  cycles = transport(u, p, r.offset);
+  cycles = transport(u, p, r.offset, tracer_ ? &r : nullptr);
   r.traffic = ext.traffic;
   r.cycles = ext.cycles;
   if (tracer_ && sample) tracer_->value(kTraceHbmBytes, at + clock_.time(cycles), 0);

@@ -75,7 +75,8 @@ enum TraceValue {
 };
 inline constexpr int kTracePcieUnit = kUnitCount, kTraceHostUnit = kUnitCount + 1;
 std::vector<std::string> trace_units();
-std::vector<std::string> trace_values();
+std::vector<TraceSignal> trace_values();  // in TraceValue's order, each in its module's scope
+std::vector<std::string> trace_order();   // the modules in pipeline order, for the save file
 
 class Controller : public sc_core::sc_module, private Observer {
  public:
@@ -144,7 +145,9 @@ class Controller : public sc_core::sc_module, private Observer {
   // and cycles (and traces the unit busy for them).
   Status send(Unit u, OpRequest& r, uint64_t& cycles);
   Status send(Unit u, const Access& a, uint64_t& cycles);
-  uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset);
+  // `op`: the op the payload carries, which the trace describes (a memory access: none).
+  uint64_t transport(Unit u, tlm::tlm_generic_payload& p, uint64_t offset,
+                     const OpRequest* op = nullptr);
   // Observer: the thread's local time moves on; the trace.
   void op_begins(OpCode code, uint64_t offset) override;
   void advanced(uint64_t cycles, int stage) override;

@@ -94,9 +94,13 @@ json estimate(const Config& config, const EstimateOptions& options) {
     engine.finish();
     r = engine.accelerator().report();
   } else {
+    if (c.trace.enabled) {
+      check_trace_window(c.trace, options.fill + options.iterations, "the fill and iterations");
+    }
     Td3liteTop top("td3lite", c, *datapath, trace_path(c, "traces/estimate.vcd"));
     top.run([&] { body(top); });
     r = top.report();
+    if (!top.trace_files().empty()) r["trace_files"] = top.trace_files();
   }
   r["engine"] = options.engine;
   r["timing_only"] = options.timing_only;

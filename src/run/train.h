@@ -31,6 +31,12 @@ struct TrainOptions {
 // before it creates the run directory.
 void check_memory(const Config& config);
 
+// ConfigError when the trace's window starts at or after `steps` (named `what`): it would be
+// empty.
+void check_trace_window(const modules::TraceConfig& trace, int64_t steps, const char* what);
+// Where a trace went, in a line: the VCD, then how to open it in GTKWave and in Perfetto.
+std::string trace_note(const std::vector<std::string>& files);
+
 // Returns true when the run reached config.run.steps, false when it was stopped.
 bool train(const Config& config, const std::string& run_dir, const TrainOptions& options);
 

@@ -81,6 +81,17 @@ bool Trainer::run(const TrainOptions& options) {
       spdlog::warn("run: {} (the model runs it at that clock all the same)", refusal);
     }
   }
+  if (top_ && config_.trace.enabled) {
+    check_trace_window(config_.trace, config_.run.steps, "run.steps");
+    if (config_.trace.first_iteration + config_.trace.iterations <= config_.td3.start_steps) {
+      spdlog::warn(
+          "run: the trace's window, steps {} to {}, lies in the random start steps "
+          "(td3.start_steps "
+          "{}): it shows host steps and decisions, and no training",
+          config_.trace.first_iteration,
+          config_.trace.first_iteration + config_.trace.iterations - 1, config_.td3.start_steps);
+    }
+  }
   // The checkpoint is read and checked before the kernel starts: one that does not fit fails
   // here, outside SystemC's threads.
   if (options.resume) {
@@ -91,10 +102,30 @@ bool Trainer::run(const TrainOptions& options) {
   bool finished = false;
   if (top_) {
     top_->run([&] { finished = loop(options); });
+    if (!top_->trace_files().empty()) spdlog::info("run: {}", trace_note(top_->trace_files()));
   } else {
     finished = loop(options);
   }
   return finished;
+}
+
+void check_trace_window(const modules::TraceConfig& trace, int64_t steps, const char* what) {
+  if (trace.first_iteration >= steps) {
+    throw ConfigError("trace.first_iteration " + std::to_string(trace.first_iteration) +
+                      ": the window starts after the last step (" + what + " " +
+                      std::to_string(steps) + ") and would trace nothing (allowed: 0 to " +
+                      std::to_string(steps - 1) + ")");
+  }
+}
+
+std::string trace_note(const std::vector<std::string>& files) {
+  std::string gtkw, events;
+  for (const std::string& f : files) {
+    if (f.size() > 5 && f.compare(f.size() - 5, 5, ".gtkw") == 0) gtkw = f;
+    if (f.size() > 5 && f.compare(f.size() - 5, 5, ".json") == 0) events = f;
+  }
+  return "trace in " + files.front() + " (gtkwave " + gtkw +
+         "; Perfetto or chrome://tracing: " + events + ")";
 }
 
 bool Trainer::loop(const TrainOptions& options) {

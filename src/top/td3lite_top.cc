@@ -27,7 +27,7 @@ int trace_value(Unit u) {
 std::unique_ptr<modules::Tracer> make_tracer(const Config& c, const std::string& path) {
   if (!c.trace.enabled) return nullptr;
   return std::make_unique<modules::Tracer>("tracer", path, modules::trace_units(),
-                                           modules::trace_values());
+                                           modules::trace_values(), modules::trace_order());
 }
 
 }  // namespace
@@ -64,6 +64,7 @@ void Td3liteTop::run(const std::function<void()>& body) {
   body_ = body;
   sc_core::sc_start();
   if (error_) std::rethrow_exception(error_);
+  if (tracer_) trace_files_ = tracer_->close();
 }
 
 void Td3liteTop::host_thread() {

@@ -50,8 +50,11 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
              const std::string& trace_path);
 
   // Runs `body` as the host thread and returns when it is done (rethrowing what it threw).
-  // One call per process: SystemC elaborates once.
+  // One call per process: SystemC elaborates once. With a trace, it closes the trace then and
+  // writes its save file, filters and trace events (modules/tracer.h).
   void run(const std::function<void()>& body);
+  // The trace's files, the VCD first; empty without a trace (or before run() returns).
+  const std::vector<std::string>& trace_files() const { return trace_files_; }
 
   // env::AgentPort: the host's side of one full iteration, in order (step: its index). Each
   // iteration's time runs from the end of the previous one; end_iteration adds it to the totals
@@ -90,6 +93,7 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   Accelerator accelerator_;
   modules::KernelClock clock_;
   std::unique_ptr<modules::Tracer> tracer_;
+  std::vector<std::string> trace_files_;
   modules::Controller controller_;
   // The SystemC shell of each unit's model, by modules::Unit (units.h).
   std::array<std::unique_ptr<modules::UnitModule>, modules::kUnitCount> modules_;

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "cli/cli_helpers.h"
 #include "cli/run_results.h"
 
 namespace td3sim {
@@ -545,24 +546,23 @@ TEST(SystemC, TheTraceGoesIntoTheRunDirectoryByDefault) {
   EXPECT_NE(read(dir / "trace.vcd").find("$enddefinitions"), std::string::npos);
 }
 
-TEST(SystemC, WritesAVcdOfTheChosenWindow) {
-  const fs::path dir = fresh("trace");
-  const fs::path vcd = dir / "window.vcd";
-  int code = 0;
-  capture(std::string("run --env hopper --variant bfp12_ts1 --steps 320 --out ") +
-              (dir / "run").string() +
-              " --set td3.hidden=[16,16] --set td3.critic.shared_width=20"
-              " --set td3.critic.subset=12 --set td3.batch_size=16 --set td3.start_steps=300"
-              " --set run.eval_every=320 --set run.eval_episodes=1 --set env.host_step_us=50"
-              " --set trace.enabled=true"
-              " --set trace.first_iteration=305 --set trace.iterations=4 --set trace.path=" +
-              vcd.string(),
-          &code);
-  ASSERT_EQ(code, 0);
-  std::ifstream in(vcd);
-  ASSERT_TRUE(in) << vcd;
-  std::map<std::string, std::string> ids;  // signal name -> VCD identifier
-  std::string line, timescale;
+// The VCD's signals (scope.name, the top scope left out) and its value changes, in file order.
+struct Vcd {
+  std::map<std::string, std::string> ids;  // signal -> identifier
+  std::string timescale;
+  struct Change {
+    int64_t time;
+    std::string id, value;  // value: "0"/"1", or a vector's binary digits
+  };
+  std::vector<Change> changes;
+};
+
+Vcd read_vcd(const fs::path& path) {
+  Vcd v;
+  std::ifstream in(path);
+  EXPECT_TRUE(in) << path;
+  std::string line;
+  std::vector<std::string> scopes;
   bool in_timescale = false;
   while (std::getline(in, line) && line.find("$enddefinitions") == std::string::npos) {
     std::istringstream w(line);
@@ -570,53 +570,167 @@ TEST(SystemC, WritesAVcdOfTheChosenWindow) {
     w >> tag;
     if (tag == "$timescale") in_timescale = true;
     if (in_timescale && tag != "$timescale" && tag != "$end")
-      timescale = tag + line.substr(line.find(tag) + tag.size());
+      v.timescale = tag + line.substr(line.find(tag) + tag.size());
     if (tag == "$end") in_timescale = false;
+    if (tag == "$scope") {
+      std::string kind, name;
+      w >> kind >> name;
+      scopes.push_back(name);
+    }
+    if (tag == "$upscope") scopes.pop_back();
     if (tag == "$var") {
-      std::string kind, width, id, name;
+      std::string kind, width, id, name, path;
       w >> kind >> width >> id >> name;
-      ids[name] = id;
+      for (size_t i = 1; i < scopes.size(); ++i) path += scopes[i] + ".";  // below SystemC
+      v.ids[path + name] = id;
     }
   }
-  EXPECT_NE(timescale.find("1 ps"), std::string::npos) << timescale;
-  for (const char* s :
-       {"systolic_array_busy", "fp_bfp_converter_busy", "loss_unit_busy", "wuu_busy",
-        "lfsr_noise_busy", "hbm_replay_buffer_busy", "weight_buffer_busy",
-        "intermediate_buffer_busy", "gradient_buffer_busy", "pcie_busy", "host_busy", "phase",
-        "stage", "op", "hbm_bytes_in_flight", "pcie_bytes_in_flight", "weight_buffer_bytes",
-        "intermediate_buffer_bytes", "gradient_buffer_bytes"}) {
-    EXPECT_TRUE(ids.count(s)) << s;
-  }
-  // Value changes: times strictly increase; the host is busy once per iteration for its 50 µs.
-  int64_t now = -1, host_rose_at = -1, host_pulses = 0, array_pulses = 0;
-  std::map<uint64_t, int> stages;
-  bool ordered = true;
+  int64_t now = -1;
   while (std::getline(in, line)) {
-    if (line.empty()) continue;
+    if (line.empty() || line[0] == '$') continue;
     if (line[0] == '#') {
-      const int64_t t = std::stoll(line.substr(1));
-      ordered = ordered && t > now;
-      now = t;
-    } else if (line[0] == '0' || line[0] == '1') {
-      const std::string id = line.substr(1);
-      if (id == ids["host_busy"] && line[0] == '1') host_rose_at = now;
-      if (id == ids["host_busy"] && line[0] == '0' && host_rose_at >= 0) {
-        EXPECT_EQ(now - host_rose_at, 50000000) << "50 us in ps";
-        ++host_pulses;
-      }
-      if (id == ids["systolic_array_busy"] && line[0] == '1') ++array_pulses;
+      now = std::stoll(line.substr(1));
     } else if (line[0] == 'b') {
       const size_t space = line.find(' ');
-      if (line.substr(space + 1) == ids["stage"]) {
-        ++stages[std::stoull(line.substr(1, space - 1), nullptr, 2)];
-      }
+      v.changes.push_back({now, line.substr(space + 1), line.substr(1, space - 1)});
+    } else {
+      v.changes.push_back({now, line.substr(1), line.substr(0, 1)});
     }
+  }
+  return v;
+}
+
+TEST(SystemC, WritesAVcdOfTheChosenWindowWithItsSaveFileAndTraceEvents) {
+  const fs::path dir = fresh("trace");
+  const fs::path vcd = dir / "window.vcd";
+  const cli::Result r =
+      cli::run(std::string("--log-level info run --env hopper --variant bfp12_ts1 --steps 320 "
+                           "--out ") +
+               (dir / "run").string() +
+               " --set td3.hidden=[16,16] --set td3.critic.shared_width=20"
+               " --set td3.critic.subset=12 --set td3.batch_size=16 --set td3.start_steps=300"
+               " --set run.eval_every=320 --set run.eval_episodes=1 --set env.host_step_us=50"
+               " --set trace.enabled=true"
+               " --set trace.first_iteration=305 --set trace.iterations=4 --set trace.path=" +
+               vcd.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string& out = r.err;
+  const std::string stem = (dir / "window").string();
+  EXPECT_NE(out.find("[info] run: trace in " + vcd.string() + " (gtkwave " + stem +
+                     ".gtkw; Perfetto or chrome://tracing: " + stem + ".json)"),
+            std::string::npos)
+      << out;
+  const Vcd v = read_vcd(vcd);
+  EXPECT_NE(v.timescale.find("1 ps"), std::string::npos) << v.timescale;
+  const std::vector<std::string> units = {"systolic_array",
+                                          "fp_bfp_converter",
+                                          "loss_unit",
+                                          "wuu",
+                                          "lfsr_noise",
+                                          "hbm_replay_buffer",
+                                          "weight_buffer",
+                                          "intermediate_buffer",
+                                          "gradient_buffer",
+                                          "pcie",
+                                          "host"};
+  for (const std::string& u : units) EXPECT_TRUE(v.ids.count(u + ".busy")) << u;
+  for (const char* s :
+       {"controller.phase", "controller.stage", "controller.op",
+        "hbm_replay_buffer.bytes_in_flight", "pcie.bytes_in_flight", "weight_buffer.bytes",
+        "intermediate_buffer.bytes", "gradient_buffer.bytes"}) {
+    EXPECT_TRUE(v.ids.count(s)) << s;
+  }
+  // Value changes: times increase; the host is busy once per iteration for its 50 µs; each unit's
+  // busy intervals.
+  std::map<std::string, std::string> unit_of;  // identifier -> unit of a busy bit
+  for (const std::string& u : units) unit_of[v.ids.at(u + ".busy")] = u;
+  std::map<std::string, std::vector<std::pair<int64_t, int64_t>>> busy;
+  std::map<std::string, int64_t> rose;
+  std::map<uint64_t, int> stages;
+  int64_t now = -1, first = -1;
+  bool ordered = true;
+  for (const Vcd::Change& c : v.changes) {
+    ordered = ordered && c.time >= now;
+    now = c.time;
+    if (c.time > 0 && first < 0) first = c.time;
+    if (unit_of.count(c.id)) {
+      const std::string& u = unit_of[c.id];
+      if (c.value == "1") rose[u] = c.time;
+      if (c.value == "0" && rose.count(u)) busy[u].push_back({rose[u], c.time});
+    }
+    if (c.id == v.ids.at("controller.stage")) ++stages[std::stoull(c.value, nullptr, 2)];
   }
   EXPECT_TRUE(ordered);
   EXPECT_GT(now, 0);
-  EXPECT_EQ(host_pulses, 4);
-  EXPECT_GE(array_pulses, 4);
+  EXPECT_EQ(busy["host"].size(), 4u);
+  for (const auto& [start, end] : busy["host"]) EXPECT_EQ(end - start, 50000000) << "50 us in ps";
+  EXPECT_GE(busy["systolic_array"].size(), 4u);
   for (uint64_t s = 1; s <= 14; ++s) EXPECT_TRUE(stages.count(s)) << "stage " << s;
+
+  // The trace events (the trace-event format: metadata names each track, complete events have
+  // a name, a start and a duration): per unit, the slices together cover what the VCD shows busy.
+  const json events = json::parse(read(stem + ".json"));
+  ASSERT_TRUE(events.contains("traceEvents"));
+  std::map<int, std::string> tracks;
+  std::map<std::string, std::vector<std::pair<int64_t, int64_t>>> slices;
+  for (const json& e : events["traceEvents"]) {
+    ASSERT_TRUE(e.contains("ph") && e.contains("pid") && e.contains("name")) << e;
+    if (e["ph"] == "M" && e["name"] == "thread_name") tracks[e["tid"]] = e["args"]["name"];
+  }
+  for (const json& e : events["traceEvents"]) {
+    if (e["ph"] != "X") continue;
+    ASSERT_TRUE(e["ts"].is_number() && e["dur"].is_number() && e["tid"].is_number()) << e;
+    EXPECT_GT(e["dur"].get<double>(), 0);
+    const std::string unit = tracks.at(e["tid"].get<int>());
+    EXPECT_EQ(e["args"]["unit"], unit);
+    EXPECT_NEAR(e["ts"].get<double>() * 1e6, e["args"]["start_ps"].get<double>(), 1e-3 * 1e6);
+    for (const char* arg : {"stage", "phase", "shape"}) EXPECT_TRUE(e["args"].contains(arg));
+    if (unit == "systolic_array") {
+      EXPECT_NE(std::string(e["name"]).find("_gemm"), std::string::npos) << e;
+      EXPECT_NE(e["args"]["shape"], "") << e;
+    }
+    slices[unit].push_back({e["args"]["start_ps"], e["args"]["end_ps"]});
+  }
+  EXPECT_EQ(tracks.size(), units.size());
+  for (const std::string& u : units) {
+    std::vector<std::pair<int64_t, int64_t>> merged, s = slices[u];
+    std::sort(s.begin(), s.end());
+    for (const auto& iv : s) {
+      if (!merged.empty() && iv.first <= merged.back().second) {
+        merged.back().second = std::max(merged.back().second, iv.second);
+      } else {
+        merged.push_back(iv);
+      }
+    }
+    EXPECT_EQ(merged, busy[u]) << u;
+  }
+
+  // The save file: every signal it shows is in the VCD; it starts at the window; coded values
+  // through filters that name every code.
+  std::ifstream gtkw(stem + ".gtkw");
+  ASSERT_TRUE(gtkw);
+  std::string line;
+  int shown = 0;
+  while (std::getline(gtkw, line)) {
+    if (line.rfind("SystemC.", 0) == 0) {
+      std::string name = line.substr(8);
+      if (const size_t bracket = name.find('['); bracket != std::string::npos) name.resize(bracket);
+      EXPECT_TRUE(v.ids.count(name)) << line;
+      ++shown;
+    }
+    if (line.rfind("[timestart] ", 0) == 0) EXPECT_EQ(std::stoll(line.substr(12)), first);
+  }
+  EXPECT_EQ(shown, static_cast<int>(v.ids.size()));
+  EXPECT_EQ(read(stem + ".stage.txt").rfind("0 none\n1 decision\n2 store\n", 0), 0u);
+  EXPECT_NE(read(stem + ".phase.txt").find("\n8 host_step\n"), std::string::npos);
+}
+
+TEST(SystemC, ATraceWindowPastTheRunIsRefused) {
+  cli::expect_refused(
+      "estimate --env hopper -n 2 --cpu-iterations 0 --set trace.enabled=true "
+      "--set trace.first_iteration=5000",
+      "trace.first_iteration 5000: the window starts after the last step (the fill and "
+      "iterations 258) and would trace nothing (allowed: 0 to 257)");
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // buffer, a host initiator on its PCIe-facing socket) and of the tracer (a VCD read back).
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <tlm_utils/simple_initiator_socket.h>
 
 #include <cstdio>
@@ -268,12 +270,14 @@ TEST(ControllerTestbench, LayerwiseUpdateStepsEachLayerOnceBpIsDoneWithIt) {
   }
 }
 
-TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcd) {
+TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcdAndWritesItsCompanions) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "td3sim_tracer_tb";
   std::filesystem::remove_all(dir);
   const std::string path = (dir / "t.vcd").string();
+  std::vector<std::string> written;
   {
-    Tracer tracer("tracer", path, {"array"}, {"bytes"});
+    Tracer tracer("tracer", path, {"array"},
+                  {{"array", "bytes", {}}, {"control", "op", {"none", "gemm"}}}, {"control"});
     tracer.set_active(true);
     struct Poster : sc_core::sc_module {
       SC_HAS_PROCESS(Poster);
@@ -282,19 +286,33 @@ TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcd) {
       void run() {
         t.value(0, kClock.time(100), 7);  // posted first, later in time
         wait(kClock.time(10));
-        t.busy(0, kClock.time(20), kClock.time(50));  // posted later, earlier in time
+        t.value(1, kClock.time(20), 1);                          // the op: gemm
+        t.busy(0, kClock.time(20), kClock.time(50), "4x4*4x4");  // posted later, earlier in time
+        t.value(1, kClock.time(50), 0);
         wait(kClock.time(200));
         sc_core::sc_stop();
       }
     } poster("poster", tracer);
     sc_core::sc_start();
+    written = tracer.close();
+    EXPECT_EQ(tracer.window_start_ps(), 125000u);  // 20 cycles at 160 MHz
+    EXPECT_EQ(tracer.window_end_ps(), 625000u);    // the value at 100
   }
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  const std::string vcd = text.str();
-  EXPECT_NE(vcd.find("array_busy"), std::string::npos);
-  EXPECT_NE(vcd.find("bytes"), std::string::npos);
+  auto read = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const std::string stem = (dir / "t").string();
+  EXPECT_EQ(written, (std::vector<std::string>{stem + ".vcd", stem + ".gtkw", stem + ".op.txt",
+                                               stem + ".json"}));
+  const std::string vcd = read(path);
+  // One scope per module, the signal's own name inside it.
+  EXPECT_NE(vcd.find("$scope module array $end"), std::string::npos) << vcd;
+  EXPECT_NE(vcd.find("$scope module control $end"), std::string::npos) << vcd;
+  EXPECT_NE(vcd.find(" busy "), std::string::npos);
+  EXPECT_NE(vcd.find(" bytes [63:0]"), std::string::npos);
   // Times in ps: the busy bit at 20 and 50 cycles, the value at 100, in that order.
   const size_t rise = vcd.find("#125000\n"), fall = vcd.find("#312500\n"),
                value = vcd.find("#625000\n");
@@ -303,6 +321,41 @@ TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcd) {
   EXPECT_NE(value, std::string::npos);
   EXPECT_LT(rise, fall);
   EXPECT_LT(fall, value);
+
+  EXPECT_EQ(read(stem + ".op.txt"), "0 none\n1 gemm\n");
+  // The save file: the window's start, its zoom (2^-zoom ps per pixel, 1000 pixels), the modules
+  // in the order asked, decimal values, the op by name through its filter.
+  const std::string gtkw = read(stem + ".gtkw");
+  EXPECT_NE(gtkw.find("[dumpfile] \"" + std::filesystem::absolute(path).string() + "\"\n"),
+            std::string::npos)
+      << gtkw;
+  EXPECT_NE(gtkw.find("[timestart] 125000\n"), std::string::npos) << gtkw;
+  EXPECT_NE(gtkw.find("\n*-8.965784 -1 "), std::string::npos) << gtkw;  // -log2(500000 / 1000)
+  const size_t control = gtkw.find("-control\n"), array = gtkw.find("-array\n");
+  EXPECT_LT(control, array);
+  EXPECT_NE(gtkw.find("@800200\n-control\n@2024\n^1 " +
+                      std::filesystem::absolute(stem + ".op.txt").string() +
+                      "\nSystemC.control.op[63:0]\n@1000200\n-control\n"),
+            std::string::npos)
+      << gtkw;
+  EXPECT_NE(gtkw.find("@28\nSystemC.array.busy\n@24\nSystemC.array.bytes[63:0]\n"),
+            std::string::npos)
+      << gtkw;
+  // The trace events: a track named for the unit, one slice with its op, shape and times.
+  const nlohmann::json events = nlohmann::json::parse(read(stem + ".json"))["traceEvents"];
+  int slices = 0;
+  for (const nlohmann::json& e : events) {
+    if (e["ph"] == "M" && e["name"] == "thread_name") EXPECT_EQ(e["args"]["name"], "array");
+    if (e["ph"] != "X") continue;
+    ++slices;
+    EXPECT_EQ(e["name"], "gemm");
+    EXPECT_EQ(e["tid"], 0);
+    EXPECT_DOUBLE_EQ(e["ts"].get<double>(), 0.125);  // microseconds
+    EXPECT_DOUBLE_EQ(e["dur"].get<double>(), 0.1875);
+    EXPECT_EQ(e["args"]["shape"], "4x4*4x4");
+    EXPECT_EQ(e["args"]["unit"], "array");
+  }
+  EXPECT_EQ(slices, 1);
 }
 
 }  // namespace
