@@ -10,12 +10,16 @@ episodes completed (metrics.csv), each seed's curve interpolated onto a common e
 to the episodes every seed has reached. Right: the same mean against time, where a run's time at
 step s is s / FIPS (every step one full iteration, the random start steps included, alike for
 every curve): TD3lite at its modelled FIPS on the U50 (table3.csv's td3lite row), and TD3-ori at
-this CPU's measured FIPS (the fp32 golden agent, table3.csv's this_cpu row) and at the paper's
-CPU and GPU FIPS (Table III). Writes OUT/fig6.png and .svg; prints each file. Exit 2 on bad input.
+the paper's CPU and GPU FIPS (Table III) and, when the report timed it (`td3sim report
+--cpu-iterations N`), at this CPU's measured FIPS (the fp32 golden agent per CPU second,
+table3.csv's this_cpu row), labelled with when, on what and at which load it was measured (the
+report's this_cpu.json beside table3.csv). Writes OUT/fig6.png and .svg; prints each file. Exit 2
+on bad input.
 """
 import argparse
 import bisect
 import csv
+import json
 import pathlib
 import sys
 
@@ -67,7 +71,7 @@ def fips_of(table3):
                 fips[row["design"]] = float(row["model"])
             if row["design"] in ("cpu", "gpu") and row["paper"]:
                 fips[row["design"]] = float(row["paper"])
-    missing = {"td3lite", "this_cpu", "cpu", "gpu"} - set(fips)
+    missing = {"td3lite", "cpu", "gpu"} - set(fips)
     if missing:
         fail(f"{table3}: no fips row for {', '.join(sorted(missing))} (allowed: the table3.csv "
              "that `td3sim report` writes)")
@@ -85,6 +89,12 @@ def main():
     if not args.table3.is_file():
         fail(f"no such file: {args.table3}")
     fips = fips_of(args.table3)
+    measured = "measured"
+    conditions = args.table3.parent / "this_cpu.json"
+    if "this_cpu" in fips and conditions.is_file():
+        c = json.loads(conditions.read_text())
+        measured = (f"{c['measured_at'][:10]}, {c['cpu']}, load {c['load_average']:.2f}, "
+                    "per CPU second")
     runs = {}
     for variant, _ in CURVES:
         seeds = sorted((args.runs / args.env / variant).glob("seed*/eval.csv"))
@@ -114,9 +124,11 @@ def main():
         steps = [seeds[0][0][i] for i in points]
         mean_by_step = [sum(r[i] for _, r, _ in seeds) / len(seeds) for i in points]
         platforms = ([("td3lite", "TD3lite, U50 (modelled)")] if variant == "bfp12_ts1" else
-                     [("this_cpu", "fp32, this CPU (measured)"),
+                     [("this_cpu", f"fp32, this CPU ({measured})"),
                       ("cpu", "fp32, the paper's CPU"), ("gpu", "fp32, the paper's GPU")])
         for key, name in platforms:
+            if key not in fips:  # this CPU, when the report did not time it
+                continue
             hours = [s / fips[key] / 3600 for s in steps]
             by_time.plot(hours, mean_by_step, label=f"{name}: {fips[key]:,.0f} FIPS",
                          linestyle="-" if key in ("td3lite", "this_cpu") else "--")

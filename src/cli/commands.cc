@@ -224,11 +224,14 @@ int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options,
                 total > 0 ? 100.0 * c / total : 0.0);
   }
   if (r.contains("this_cpu")) {
+    const nlohmann::json& cpu = r["this_cpu"];
     std::printf(
         "this CPU (td3sim's fp32 golden agent, TD3-ori, one thread, %lld timed iterations): %.1f "
-        "FIPS; modelled speed-up %.2fx (the paper's TD3lite: 21x over its CPU's 123 FIPS, 8x over "
-        "its GPU's 320)\n",
-        static_cast<long long>(cpu_iterations), r["this_cpu"]["fips"].get<double>(),
+        "FIPS per CPU second (%.1f per wall second; %s, load average %.2f, %s); modelled speed-up "
+        "%.2fx (the paper's TD3lite: 21x over its CPU's 123 FIPS, 8x over its GPU's 320)\n",
+        static_cast<long long>(cpu_iterations), cpu["fips"].get<double>(),
+        cpu["wall_fips"].get<double>(), cpu["cpu"].get<std::string>().c_str(),
+        cpu["load_average"].get<double>(), cpu["measured_at"].get<std::string>().c_str(),
         r["speedup_over_this_cpu"].get<double>());
   }
   const nlohmann::json& array = r["array"];
@@ -392,7 +395,7 @@ int run_sweep_command(const SweepOptions& o) {
 }
 
 int run_report(const std::string& runs, const std::string& out, const std::string& paper,
-               int iterations, double torch_its, int torch_iterations) {
+               int iterations, int cpu_iterations, double torch_its, int torch_iterations) {
   TorchPeer torch{torch_its, "bench/compare_torch.sh, given with --torch-its"};
   if (torch_iterations > 0) {
     torch = measure_torch_peer(default_config_dir() + "/../bench/torch_td3.py", torch_iterations);
@@ -403,7 +406,7 @@ int run_report(const std::string& runs, const std::string& out, const std::strin
     for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());
   }
   const ReportResult h = write_hardware_report(
-      out, paper, fs::read_symlink("/proc/self/exe").string(), iterations, torch);
+      out, paper, fs::read_symlink("/proc/self/exe").string(), iterations, cpu_iterations, torch);
   for (const std::string& f : h.written) std::printf("wrote %s\n", f.c_str());
   return 0;
 }

@@ -56,7 +56,7 @@ struct DseCommandOptions {
 int run_dse_command(const std::string& file, const DseCommandOptions& options);
 // `td3sim report`: the learning report of a sweep's runs and the hardware report.
 int run_report(const std::string& runs, const std::string& out, const std::string& paper,
-               int iterations, double torch_its, int torch_iterations);
+               int iterations, int cpu_iterations, double torch_its, int torch_iterations);
 // `td3sim calibrate FILE [--check]`.
 int run_calibrate_command(const std::string& file, const CalibrationOverrides& overrides,
                           const CalibrateOptions& options);

@@ -105,7 +105,6 @@ int run(int argc, char** argv) {
   EstimateOptions estimate_run;
   estimate_run.iterations = 100;
   estimate_run.fill = -1;  // the batch size
-  estimate_run.cpu_iterations = 300;
   bool as_json = false;
   estimate_options.add_to(*estimate_cmd);
   add_integer(*estimate_cmd, "-n,--iterations", estimate_run.iterations, int64_t{1},
@@ -114,8 +113,8 @@ int run(int argc, char** argv) {
               "random steps before them (default: the batch size)", false);
   add_integer(*estimate_cmd, "--cpu-iterations", estimate_run.cpu_iterations, int64_t{0},
               int64_t{1000000000},
-              "full iterations of the fp32 golden agent to time for this CPU's baseline (0: none; "
-              "default 300, none with --timing-only)");
+              "full iterations of the fp32 golden agent to time for this CPU's baseline, per CPU "
+              "second, with the conditions beside it (0: none, the default; 300 is a good number)");
   estimate_cmd->add_flag("--timing-only", estimate_run.timing_only,
                          "time the same schedule with no training math and no MuJoCo (the host "
                          "step takes env.host_step_us): the same cycles, FIPS, resources, power");
@@ -199,7 +198,7 @@ int run(int argc, char** argv) {
                            report_paper = default_config_dir() + "/paper/tables.yaml";
   int report_iterations = 8;  // as docs/calibration.md and its test
   double report_torch = 0;
-  int report_torch_iterations = 0;
+  int report_torch_iterations = 0, report_cpu_iterations = 0;
   report_cmd->add_option("runs", report_runs, "directory of runs (e.g. runs/sweeps/reduced)");
   add_integer(*report_cmd, "-n,--iterations", report_iterations, 1, 100000,
               "full iterations per U50 estimate");
@@ -207,6 +206,9 @@ int run(int argc, char** argv) {
              "the PyTorch peer's training iterations/s on this machine "
              "(bench/compare_torch.sh), for Table III's CPU baseline",
              false);
+  add_integer(*report_cmd, "--cpu-iterations", report_cpu_iterations, 0, 1000000,
+              "time this CPU's baseline for Table III: N full iterations of the fp32 golden agent, "
+              "per CPU second (0: none, the default; 300 is a good number)");
   add_integer(*report_cmd, "--torch", report_torch_iterations, 1, 1000000,
               "measure the PyTorch peer now (bench/torch_td3.py, N timed iterations at 1 "
               "and 2 threads, python3-torch), for Table III's CPU baseline",
@@ -278,9 +280,6 @@ int run(int argc, char** argv) {
   }
   if (run_cmd->parsed()) return run_learning(run_options, resume_dir, run_force);
   if (estimate_cmd->parsed()) {
-    if (estimate_run.timing_only && estimate_cmd->get_option("--cpu-iterations")->count() == 0) {
-      estimate_run.cpu_iterations = 0;
-    }
     return run_estimate(estimate_options, estimate_run, as_json);
   }
   if (gemm_cmd->parsed()) return run_gemm(gemm);
@@ -303,8 +302,8 @@ int run(int argc, char** argv) {
     return run_sweep_command(sweep);
   }
   if (report_cmd->parsed())
-    return run_report(report_runs, report_out, report_paper, report_iterations, report_torch,
-                      report_torch_iterations);
+    return run_report(report_runs, report_out, report_paper, report_iterations,
+                      report_cpu_iterations, report_torch, report_torch_iterations);
   if (dse_cmd->parsed()) return run_dse_command(dse_file, dse);
   if (calibrate_cmd->parsed()) {
     calibrate.leave_one_out = !no_loo;

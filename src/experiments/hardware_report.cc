@@ -31,11 +31,13 @@ using namespace report_detail;
 namespace {
 
 nlohmann::json estimate_design(const std::string& binary, const std::string& design,
-                               const std::string& variant, int iterations) {
+                               const std::string& variant, int iterations, int cpu_iterations) {
   spdlog::info("report: estimating {} ({})", design, variant);
-  // TD3-ori's estimate also measures this machine's CPU baseline (the table's "this CPU"); the
-  // others need only the model's numbers, which the timing-only mode gives exactly.
-  const std::string mode = design == "td3_ori" ? "" : " --timing-only";
+  // TD3-ori's estimate also measures this machine's CPU baseline when asked (the table's "this
+  // CPU"); the model's numbers need only the timing-only mode, which gives them exactly.
+  const std::string mode = design == "td3_ori" && cpu_iterations > 0
+                               ? " --cpu-iterations " + std::to_string(cpu_iterations)
+                               : " --timing-only";
   return estimate_in_child(binary,
                            "--env hopper -n " + std::to_string(iterations) + " --hw " +
                                shell_quote("u50/" + design) + " --variant " + shell_quote(variant) +
@@ -139,7 +141,8 @@ TorchPeer measure_torch_peer(const std::string& script, int iterations) {
 namespace {
 
 ReportResult hardware_report(const std::string& out_dir, const std::string& paper_file,
-                             const std::string& binary, int iterations, const TorchPeer& torch) {
+                             const std::string& binary, int iterations, int cpu_iterations,
+                             const TorchPeer& torch) {
   const YAML::Node paper = read_yaml_file(paper_file, "paper tables");
   check_hardware_tables(paper, paper_file);
   fs::create_directories(out_dir);
@@ -156,7 +159,7 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
       if (!t["variants"][d]) continue;
       designs.push_back(d);
       if (!runs.count(d))
-        runs[d] = estimate_design(binary, d, t["variants"][d].Scalar(), iterations);
+        runs[d] = estimate_design(binary, d, t["variants"][d].Scalar(), iterations, cpu_iterations);
     }
     const bool table3 = std::string(name) == "table3";
     std::string md = "# " + t["title"].as<std::string>() + "\n\n";
@@ -172,10 +175,9 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
     if (table3) md += "---|---|---|";
     for (size_t i = 0; i < designs.size(); ++i) md += "---|";
     md += "\n";
-    const double cpu_fips =
-        runs.count("td3_ori") ? runs["td3_ori"]["this_cpu"]["fips"].get<double>() : NAN;
-    const double cpu_iterations =
-        runs.count("td3_ori") ? runs["td3_ori"]["this_cpu"].value("iterations", 0.0) : NAN;
+    const bool cpu_timed = runs.count("td3_ori") && runs["td3_ori"].contains("this_cpu");
+    const nlohmann::json cpu = cpu_timed ? runs["td3_ori"]["this_cpu"] : nlohmann::json::object();
+    const double cpu_fips = cpu_timed ? cpu["fips"].get<double>() : NAN;
     for (const auto& row : t["paper"]) {
       const std::string r = row.first.Scalar();
       md += "| " + r + " |";
@@ -199,10 +201,13 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
       md += "\n";
     }
     if (table3) {
-      md += "| speed-up over this CPU (golden fp32) | | | 1.00 |";
-      for (const std::string& d : designs)
-        md += " " + number(runs[d]["fips"].get<double>() / cpu_fips, "%.2f") + " |";
-      md += "\n| speed-up over the paper's CPU, GPU | | | |";
+      if (cpu_timed) {
+        md += "| speed-up over this CPU (golden fp32) | | | 1.00 |";
+        for (const std::string& d : designs)
+          md += " " + number(runs[d]["fips"].get<double>() / cpu_fips, "%.2f") + " |";
+        md += "\n";
+      }
+      md += "| speed-up over the paper's CPU, GPU | | | |";
       const double pcpu = t["paper"]["fips"]["cpu"].as<double>(NAN);
       const double pgpu = t["paper"]["fips"]["gpu"].as<double>(NAN);
       for (const std::string& d : designs) {
@@ -237,11 +242,24 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
         csv += "clock_mhz," + d + "," + t["variants"][d].Scalar() + "," +
                number(runs[d]["clock_mhz"].get<double>(), "%.6g") + ",,\n";
       }
-      md += "\n\nThis CPU: " + number(cpu_fips, "%.1f") +
-            " FIPS for td3sim's fp32 golden agent (TD3-ori) on one thread, MuJoCo steps included, "
-            "over " +
-            number(cpu_iterations, "%.0f") +
-            " timed full iterations without the SystemC model (the TD3-ori estimate).";
+      if (cpu_timed) {
+        md += "\n\nThis CPU: " + number(cpu_fips, "%.1f") + " FIPS per CPU second (" +
+              number(cpu["wall_fips"].get<double>(), "%.1f") +
+              " per wall second) for td3sim's fp32 golden agent (TD3-ori) on one thread, MuJoCo "
+              "steps included, over " +
+              number(cpu["iterations"].get<double>(), "%.0f") +
+              " timed full iterations without the SystemC model; measured " +
+              cpu["measured_at"].get<std::string>() + " on " + cpu["cpu"].get<std::string>() +
+              " at a load average of " + number(cpu["load_average"].get<double>(), "%.2f") +
+              " (this_cpu.json).";
+        const std::string cpu_path = (fs::path(out_dir) / "this_cpu.json").string();
+        write_file_atomic(cpu_path, cpu.dump(1) + "\n");
+        out.written.push_back(cpu_path);
+      } else {
+        md +=
+            "\n\nThis CPU was not timed (`td3sim report --cpu-iterations 300` times td3sim's "
+            "fp32 golden agent on it).";
+      }
       if (torch.iterations_per_s > 0) {
         md += " The PyTorch peer (" + torch.how + ") did " +
               number(torch.iterations_per_s, "%.1f") +
@@ -249,7 +267,7 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
         csv += "torch_training_iterations_per_s,this_cpu,td3_ori," +
                number(torch.iterations_per_s, "%.6g") + ",,\n";
       }
-      csv += "fips,this_cpu,td3_ori," + number(cpu_fips, "%.6g") + ",,\n";
+      if (cpu_timed) csv += "fips,this_cpu,td3_ori," + number(cpu_fips, "%.6g") + ",,\n";
       md += " The paper's CPU is a Ryzen 7 3800X with PyTorch, its GPU an RTX 2070 Super.\n";
     } else {
       md += "| fits the " + runs.begin()->second["resources"]["device"].get<std::string>() + " |";
@@ -275,10 +293,11 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
 }  // namespace
 
 ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
-                                   const std::string& binary, int iterations,
+                                   const std::string& binary, int iterations, int cpu_iterations,
                                    const TorchPeer& torch) {
-  return reading_paper(
-      paper_file, [&] { return hardware_report(out_dir, paper_file, binary, iterations, torch); });
+  return reading_paper(paper_file, [&] {
+    return hardware_report(out_dir, paper_file, binary, iterations, cpu_iterations, torch);
+  });
 }
 
 }  // namespace td3sim

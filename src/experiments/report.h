@@ -41,12 +41,13 @@ TorchPeer measure_torch_peer(const std::string& script, int iterations);
 // Tables III and IV: every design of the paper file's table3/table4 `variants` (the calibrated
 // accelerator configs configs/hw/u50/<design>.yaml and their agent variants), estimated through
 // the model by `binary` (one child `estimate` each, `iterations` full iterations on Hopper), beside
-// the paper's values and its CPU and GPU columns. This machine's CPU baseline: the fp32 golden
-// agent's FIPS, which the TD3-ori estimate measures on the same iterations, and the PyTorch
+// the paper's values and its CPU and GPU columns. This machine's CPU baseline, when
+// `cpu_iterations` > 0: the fp32 golden agent's FIPS per CPU second over that many iterations,
+// which the TD3-ori estimate measures, with its conditions in DIR/this_cpu.json; and the PyTorch
 // peer's training iterations/s when `torch` has one.
 // Writes DIR/table3.md, .csv and DIR/table4.md, .csv.
 ReportResult write_hardware_report(const std::string& out_dir, const std::string& paper_file,
-                                   const std::string& binary, int iterations,
+                                   const std::string& binary, int iterations, int cpu_iterations,
                                    const TorchPeer& torch);
 
 }  // namespace td3sim

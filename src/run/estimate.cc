@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -105,19 +108,44 @@ json estimate(const Config& config, const EstimateOptions& options) {
   r["engine"] = options.engine;
   r["timing_only"] = options.timing_only;
   if (options.cpu_iterations > 0) {
-    const double cpu_fips = cpu_baseline_fips(config, options.fill, options.cpu_iterations);
-    r["this_cpu"] = {{"fips", cpu_fips},
-                     {"iterations", options.cpu_iterations},
-                     {"what",
-                      "td3sim's fp32 golden agent (TD3-ori: fp32 GEMMs, separate critics) on this "
-                      "machine, one thread: full iterations (decide, MuJoCo step, store, train) "
-                      "after the same fill, wall clock, no SystemC"}};
-    r["speedup_over_this_cpu"] = r["fips"].get<double>() / cpu_fips;
+    r["this_cpu"] = cpu_baseline(config, options.fill, options.cpu_iterations);
+    r["speedup_over_this_cpu"] = r["fips"].get<double>() / r["this_cpu"]["fips"].get<double>();
   }
   return r;
 }
 
-double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations) {
+namespace {
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// The processor's model name (/proc/cpuinfo), or "unknown".
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      const size_t colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
+    }
+  }
+  return "unknown";
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+}  // namespace
+
+json cpu_baseline(const Config& config, int64_t fill, int64_t iterations) {
   Config c = config;
   c.td3.start_steps = static_cast<int>(fill);
   c.td3.threads = 1;
@@ -126,13 +154,34 @@ double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations)
   std::unique_ptr<env::Environment> env = env::Environment::make(c.env);
   td3::Agent agent(c.td3, env->spec().obs_dim, env->spec().act_dim, max_action(*env), c.seed);
   env::GoldenPort port(agent);
+  double load = 0;
+  getloadavg(&load, 1);
+  const std::string measured_at = utc_now();
   std::chrono::steady_clock::time_point start;
+  double cpu_start = 0;
   fill_and_train([&](const std::vector<double>& a) { return env->step(a); },
                  [&] { return env->reset(); }, to_float(env->reset(c.seed)), port, fill, iterations,
-                 [&] { start = std::chrono::steady_clock::now(); });
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return static_cast<double>(iterations) / std::max(wall, 1e-9);
+                 [&] {
+                   start = std::chrono::steady_clock::now();
+                   cpu_start = thread_cpu_seconds();
+                 });
+  const double cpu = std::max(thread_cpu_seconds() - cpu_start, 1e-9);
+  const double wall = std::max(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1e-9);
+  const double n = static_cast<double>(iterations);
+  return {{"fips", n / cpu},
+          {"wall_fips", n / wall},
+          {"iterations", iterations},
+          {"cpu_seconds", cpu},
+          {"wall_seconds", wall},
+          {"threads", 1},
+          {"cpu", cpu_model()},
+          {"load_average", load},
+          {"measured_at", measured_at},
+          {"what",
+           "td3sim's fp32 golden agent (TD3-ori: fp32 GEMMs, separate critics) on this machine, "
+           "one thread: full iterations (decide, MuJoCo step, store, train) after the same fill, "
+           "per second of the thread's CPU time, no SystemC"}};
 }
 
 }  // namespace td3sim

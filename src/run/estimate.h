@@ -15,7 +15,7 @@ namespace td3sim {
 struct EstimateOptions {
   int64_t iterations = 20;     // full iterations that train, after
   int64_t fill = 1000;         // random start steps into the replay buffer
-  int64_t cpu_iterations = 0;  // > 0: this machine's baseline too (cpu_baseline_fips)
+  int64_t cpu_iterations = 0;  // > 0: this machine's baseline too (cpu_baseline)
   bool timing_only = false;    // no math and no MuJoCo: the same schedule, timed
   // systemc: the SystemC model; plain: the same models timed by the plain engine
   // (accelerator/engine.h), with no SystemC kernel and no trace.
@@ -43,7 +43,11 @@ nlohmann::json estimate(const Config& config, const EstimateOptions& options);
 
 // This machine's FIPS for the paper's CPU baseline: td3sim's golden agent in fp32 with separate
 // critics (TD3-ori), one thread, on the config's robot and batch: `fill` random steps, then
-// `iterations` timed full iterations (decide, MuJoCo step, store, train), wall clock.
-double cpu_baseline_fips(const Config& config, int64_t fill, int64_t iterations);
+// `iterations` timed full iterations (decide, MuJoCo step, store, train). The FIPS is per second
+// of this thread's CPU time, which the machine's load changes far less than the wall clock; the
+// JSON keeps the conditions beside it: {fips, wall_fips, iterations, cpu_seconds, wall_seconds,
+// threads, cpu (the processor's model name), load_average (1 minute, at the start),
+// measured_at (UTC), what}.
+nlohmann::json cpu_baseline(const Config& config, int64_t fill, int64_t iterations);
 
 }  // namespace td3sim

@@ -101,7 +101,27 @@ with tempfile.TemporaryDirectory() as tmp:
     (reports / "bare.csv").write_text("row,design,variant,model,paper,change_pct\n")
     r = subprocess.run([sys.executable, fig6_script, str(root / "runs"), "--table3",
                         str(reports / "bare.csv")], capture_output=True, text=True)
-    assert r.returncode == 2 and "no fips row for cpu, gpu, td3lite, this_cpu" in r.stderr, r.stderr
+    assert r.returncode == 2 and "no fips row for cpu, gpu, td3lite " in r.stderr, r.stderr
+    # Without this CPU's baseline (a report that did not time it), the paper's platforms alone;
+    # with it, its conditions in the legend.
+    untimed = reports / "untimed"
+    untimed.mkdir()
+    (untimed / "table3.csv").write_text(
+        "".join(line + "\n" for line in (reports / "table3.csv").read_text().splitlines()
+                if "this_cpu" not in line))
+    r = subprocess.run([sys.executable, fig6_script, str(root / "runs"), "--table3",
+                        str(untimed / "table3.csv"), "--out", str(untimed)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    svg = (untimed / "fig6.svg").read_text()
+    assert "123 FIPS" in svg and "150 FIPS" not in svg and "this CPU" not in svg
+    (reports / "this_cpu.json").write_text(json.dumps(
+        {"fips": 150, "measured_at": "2026-12-25T12:00:00Z", "cpu": "Some CPU", "load_average": 0.5}))
+    r = subprocess.run([sys.executable, fig6_script, str(root / "runs"), "--table3",
+                        str(reports / "table3.csv"), "--out", str(reports)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "2026-12-25, Some CPU, load 0.50, per CPU second" in (reports / "fig6.svg").read_text()
     # tools/plot_codesign.py: learning against FIPS/W, a variant without results named, not placed.
     codesign_script = sys.argv[5]
     co = root / "dse" / "co"

@@ -333,7 +333,11 @@ TEST(Report, TablesFromRunsBesideThePaper) {
       EXPECT_NE(t4.find(std::string("\n") + row + d + ","), std::string::npos) << row << d;
     }
   }
-  EXPECT_NE(t3.find("\nfips,this_cpu,td3_ori,"), std::string::npos) << t3;
+  EXPECT_EQ(t3.find("this_cpu"), std::string::npos) << "this CPU is timed when asked" << t3;
+  EXPECT_NE(read(out / "table3.md")
+                .find("This CPU was not timed (`td3sim report "
+                      "--cpu-iterations 300`"),
+            std::string::npos);
   // Each design's peak (its PEs all busy on every cycle) bounds the FIPS its schedule reaches.
   const auto csv_value = [&](const std::string& row, const std::string& design) -> double {
     const size_t at = t3.find("\n" + row + "," + design + ",");
@@ -405,8 +409,13 @@ TEST(Report, IntervalsFollowSeedOrderAndPairBySeed) {
 // report itself (python3-torch, which the test setup installs).
 TEST(Report, MeasuresThePyTorchPeerWhenAsked) {
   const fs::path out = fresh("report_torch");
-  ASSERT_EQ(run("report --out " + out.string() + " -n 1 --torch 20"), 0);
+  ASSERT_EQ(run("report --out " + out.string() + " -n 1 --torch 20 --cpu-iterations 20"), 0);
   const std::string t3 = read(out / "table3.csv");
+  // This CPU's baseline, asked for: its row and its conditions.
+  EXPECT_NE(t3.find("\nfips,this_cpu,td3_ori,"), std::string::npos) << t3;
+  const nlohmann::json cpu = nlohmann::json::parse(read(out / "this_cpu.json"));
+  EXPECT_EQ(cpu["iterations"], 20);
+  EXPECT_NE(read(out / "table3.md").find(" FIPS per CPU second ("), std::string::npos);
   const std::string key = "\ntorch_training_iterations_per_s,this_cpu,td3_ori,";
   const size_t at = t3.find(key);
   ASSERT_NE(at, std::string::npos) << t3;

@@ -109,7 +109,7 @@ json tiny_estimate(const std::string& extra) {
 }
 
 TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
-  const json r = tiny_estimate(kTinyHardware);
+  const json r = tiny_estimate(std::string(kTinyHardware) + " --cpu-iterations 30");
   ASSERT_TRUE(r.contains("fips"));
   const std::vector<int64_t>&actor = kActor, &critic = kCritic;
   // The paper's units at their defaults: loss unit 1 multiplier + 1 adder, WUU 2 + 1 and a
@@ -156,10 +156,21 @@ TEST(SystemC, TinySystemsSummaryMatchesTheClosedForms) {
   EXPECT_NEAR(r["seconds_per_iteration"].get<double>(), total / 160e6, 1e-15);
   EXPECT_NEAR(r["fips"].get<double>(), 160e6 / total, 1e-6);
   EXPECT_EQ(r["training_iterations"], 10);
-  // This machine's own speed on the same iterations (wall clock), and the modelled speed-up.
-  ASSERT_GT(r["this_cpu"]["fips"].get<double>(), 0.0);
+  // This machine's own speed when asked (per CPU second, the conditions beside it), and the
+  // modelled speed-up.
+  const json& cpu = r["this_cpu"];
+  ASSERT_GT(cpu["fips"].get<double>(), 0.0);
+  EXPECT_EQ(cpu["iterations"], 30);
+  EXPECT_NEAR(cpu["fips"].get<double>(), 30 / cpu["cpu_seconds"].get<double>(), 1e-9);
+  EXPECT_NEAR(cpu["wall_fips"].get<double>(), 30 / cpu["wall_seconds"].get<double>(), 1e-9);
+  EXPECT_GE(cpu["wall_seconds"].get<double>(), 0.9 * cpu["cpu_seconds"].get<double>());
+  EXPECT_EQ(cpu["threads"], 1);
+  EXPECT_GE(cpu["load_average"].get<double>(), 0.0);
+  EXPECT_FALSE(cpu["cpu"].get<std::string>().empty());
+  EXPECT_EQ(cpu["measured_at"].get<std::string>().size(), 20u);  // 2026-12-25T12:00:00Z
   EXPECT_NEAR(r["speedup_over_this_cpu"].get<double>(),
-              r["fips"].get<double>() / r["this_cpu"]["fips"].get<double>(), 1e-9);
+              r["fips"].get<double>() / cpu["fips"].get<double>(), 1e-9);
+  EXPECT_FALSE(tiny_estimate(kTinyHardware).contains("this_cpu")) << "opt-in";
   // Nothing the kernel's clock saw is left out of the phases.
   EXPECT_EQ(r["all_iterations"]["count"], 30);
   EXPECT_NEAR(r["kernel_seconds"].get<double>(), r["all_iterations"]["seconds"].get<double>(),
