@@ -17,6 +17,7 @@
 #include <map>
 #include <set>
 
+#include "accelerator/accelerator.h"
 #include "config/config.h"
 #include "config/dse_spec.h"
 #include "env_bridge/environment.h"
@@ -215,14 +216,24 @@ int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options,
   std::printf("clock: %s\n", r["clock"]["describe"].get<std::string>().c_str());
   std::printf("FIPS %.1f (%.1f us per full iteration)\n", r["fips"].get<double>(),
               r["seconds_per_iteration"].get<double>() * 1e6);
+  // Each phase's busy time, in pipeline order; in the overlapped flow they overlap, so their sum
+  // exceeds the iteration's elapsed time.
   const double total = r["cycles_per_iteration"]["total"];
-  std::printf("%-14s %14s %12s %7s\n", "phase", "cycles/iter", "us/iter", "share");
-  for (const auto& [name, cycles] : r["cycles_per_iteration"]["by_phase"].items()) {
-    const double c = cycles.get<double>();
-    std::printf("%-14s %14.1f %12.2f %6.1f%%\n", name.c_str(), c,
+  std::printf("%-14s %16s %14s %7s\n", "phase", "busy cycles/iter", "busy us/iter", "share");
+  for (const std::string& name : IterationTime::phase_names()) {
+    const double c = r["cycles_per_iteration"]["by_phase"][name].get<double>();
+    std::printf("%-14s %16.1f %14.2f %6.1f%%\n", name.c_str(), c,
                 r["seconds_per_iteration_by_phase"][name].get<double>() * 1e6,
                 total > 0 ? 100.0 * c / total : 0.0);
   }
+  const double busy_us = r["busy_seconds_per_iteration"].get<double>() * 1e6;
+  const double elapsed_us = r["seconds_per_iteration"].get<double>() * 1e6;
+  std::printf("%-14s %16.1f %14.2f %6.1f%%\n", "all, busy", total, busy_us, 100.0);
+  std::printf("%-14s %16s %14.2f  %s\n", "elapsed", "", elapsed_us,
+              r["flow"] == "overlapped"
+                  ? "(hw.flow overlapped: the host's step, the decision and PCIe of the next step "
+                    "run beside training, so the phases overlap)"
+                  : "(hw.flow sequential: the phases run one after another)");
   if (r.contains("this_cpu")) {
     const nlohmann::json& cpu = r["this_cpu"];
     std::printf(

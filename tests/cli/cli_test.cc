@@ -284,5 +284,35 @@ TEST(Cli, AVariantWithoutHwRunsOnItsCalibratedDesign) {
       << other.err;
 }
 
+// estimate's phase table: each phase's busy time in pipeline order, their sum, and the elapsed
+// iteration, which the overlapped flow makes shorter than the sum.
+TEST(Cli, EstimatesPhaseTableIsInPipelineOrderWithBusyAndElapsed) {
+  for (const char* flow : {"overlapped", "sequential"}) {
+    const Result r = run(std::string("estimate --timing-only -n 4 --set hw.flow=") + flow);
+    ASSERT_EQ(r.code, 0) << r.err;
+    size_t at = r.out.find("\nphase          busy cycles/iter   busy us/iter   share\n");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    for (const char* phase : {"host", "pcie", "decision", "sample", "forward", "backward", "loss",
+                              "weight_update", "target_sync", "all, busy", "elapsed"}) {
+      const size_t next = r.out.find(std::string("\n") + phase + " ", at);
+      ASSERT_NE(next, std::string::npos) << phase << "\n" << r.out;
+      EXPECT_EQ(r.out.find('\n', at + 1), next) << phase << " follows the row before it";
+      at = next;
+    }
+    std::istringstream busy_row(r.out.substr(r.out.find("\nall, busy") + 10));
+    std::istringstream elapsed_row(r.out.substr(r.out.find("\nelapsed") + 8));
+    double cycles = 0, busy = 0, elapsed = 0;
+    busy_row >> cycles >> busy;
+    elapsed_row >> elapsed;
+    if (std::string(flow) == "overlapped") {
+      EXPECT_LT(elapsed, busy) << r.out;
+      EXPECT_NE(r.out.find("so the phases overlap)"), std::string::npos);
+    } else {
+      EXPECT_NEAR(elapsed, busy, 0.02) << r.out;
+      EXPECT_NE(r.out.find("the phases run one after another)"), std::string::npos);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace td3sim
