@@ -470,8 +470,20 @@ int run_dse_command(const std::string& file, const DseCommandOptions& o) {
 }
 
 int run_calibrate_command(const std::string& file, const CalibrationOverrides& overrides,
-                          const CalibrateOptions& options) {
-  const CalibrationConfig c = load_calibration(file, overrides);
+                          const CalibrateOptions& options, bool in_place) {
+  CalibrationConfig c = load_calibration(file, overrides);
+  // A fit never replaces the shipped designs unless asked: it goes beside the reports instead.
+  std::error_code ec;
+  const fs::path shipped = fs::weakly_canonical(default_config_dir(), ec);
+  const fs::path out = fs::weakly_canonical(c.out, ec);
+  const bool in_shipped = !ec && out.string().rfind(shipped.string() + "/", 0) == 0;
+  if (!options.check && overrides.out.empty() && !in_place && in_shipped) {
+    c.out = (fs::path("reports") / "calibration" / c.name).string();
+    std::printf(
+        "calibrate: %s names %s, which holds shipped configs; writing %s instead (--in-place "
+        "replaces the shipped ones)\n",
+        file.c_str(), out.c_str(), c.out.c_str());
+  }
   const CalibrateResult r =
       run_calibration(c, options, fs::read_symlink("/proc/self/exe").string());
   for (const std::string& f : r.written) std::printf("wrote %s\n", f.c_str());

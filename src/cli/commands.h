@@ -59,6 +59,6 @@ int run_report(const std::string& runs, const std::string& out, const std::strin
                int iterations, int cpu_iterations, double torch_its, int torch_iterations);
 // `td3sim calibrate FILE [--check]`.
 int run_calibrate_command(const std::string& file, const CalibrationOverrides& overrides,
-                          const CalibrateOptions& options);
+                          const CalibrateOptions& options, bool in_place);
 
 }  // namespace td3sim::cli

@@ -253,6 +253,13 @@ int run(int argc, char** argv) {
                             "fit on this environment instead of the file's env (configs/envs/)");
   calibrate_cmd->add_option("-o,--out", calibrate_overrides.out,
                             "write (or --check) this folder instead of the file's out");
+  bool calibrate_in_place = false;
+  calibrate_cmd
+      ->add_flag("--in-place", calibrate_in_place,
+                 "write the file's out folder even when it holds shipped configs (the shipped "
+                 "u50.yaml's: configs/hw/u50); without it such a fit goes to "
+                 "reports/calibration/NAME")
+      ->excludes("--out");
 
   // Bad values of the options above throw ConfigError from here; CLI11's own errors (an unknown
   // option, a missing value) become one line too.
@@ -307,7 +314,8 @@ int run(int argc, char** argv) {
   if (dse_cmd->parsed()) return run_dse_command(dse_file, dse);
   if (calibrate_cmd->parsed()) {
     calibrate.leave_one_out = !no_loo;
-    return run_calibrate_command(calibrate_file, calibrate_overrides, calibrate);
+    return run_calibrate_command(calibrate_file, calibrate_overrides, calibrate,
+                                 calibrate_in_place);
   }
   return run_rollout(rollout_options, force);
 }

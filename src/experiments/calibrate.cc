@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,6 +31,14 @@ using namespace calibration_rows;
 namespace {
 
 // The fit's state and its memory of estimates.
+// Seconds as m:ss.
+std::string clock_text(double seconds) {
+  const long s = std::lround(seconds);
+  char text[32];
+  std::snprintf(text, sizeof text, "%ld:%02ld", s / 60, s % 60);
+  return text;
+}
+
 class Calibration {
  public:
   Calibration(const CalibrationConfig& c, const std::string& binary, int jobs)
@@ -239,16 +248,22 @@ class Calibration {
         }
         steps[i] = moved ? std::min(0.25, 2 * steps[i]) : steps[i] / 2;
       }
-      std::fprintf(stderr, "calibrate %s: %s: pass %d, cost %.6g, %lld evaluations\n",
-                   c_.name.c_str(), label.c_str(), pass, best, static_cast<long long>(evaluations));
+      std::fprintf(stderr,
+                   "calibrate %s: %s: pass %d, cost %.6g, %lld evaluations (at most %lld), %s\n",
+                   c_.name.c_str(), label.c_str(), pass, best, static_cast<long long>(evaluations),
+                   static_cast<long long>(c_.max_evaluations), clock_text(elapsed()).c_str());
       if (!searching) break;
     }
     return values;
   }
 
   size_t estimates() const { return estimates_; }
+  double elapsed() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  }
 
  private:
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   const CalibrationConfig& c_;
   std::string binary_;
   int jobs_;
@@ -395,7 +410,20 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
       throw ConfigError(record.string() + ": does not match " + c.path + " (" + e.what() + ")");
     }
   } else {
-    fitted = cal.fit(start, all, 0.25, "all designs");
+    const size_t fits = 1 + (options.leave_one_out && c.designs.size() > 1 ? c.designs.size() : 0);
+    std::fprintf(stderr,
+                 "calibrate %s: %zu fit%s: all %zu designs%s; each ends when every step is below "
+                 "%g, or after %lld evaluations\n",
+                 c.name.c_str(), fits, fits == 1 ? "" : "s", c.designs.size(),
+                 fits > 1 ? ", then one without each design (leave one out)" : "", c.tolerance,
+                 static_cast<long long>(c.max_evaluations));
+    fitted = cal.fit(start, all, 0.25, "fit 1 of " + std::to_string(fits) + ", all designs");
+    if (fits > 1) {
+      std::fprintf(stderr,
+                   "calibrate %s: fit 1 of %zu done at %s; the %zu leave-one-out fits follow, "
+                   "each from this fit's values\n",
+                   c.name.c_str(), fits, clock_text(cal.elapsed()).c_str(), fits - 1);
+    }
   }
   cal.estimate({fitted}, all);
 
@@ -498,6 +526,7 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
   // parameters back at their start values, as a new design's would be) and predict its cells.
   if (options.leave_one_out && c.designs.size() > 1) {
     std::vector<double> errors;
+    double loo_seconds = 0;  // the leave-one-out fits so far, for the time left
     for (size_t d = 0; d < c.designs.size(); ++d) {
       std::vector<size_t> others;
       for (size_t o : all) {
@@ -512,7 +541,15 @@ CalibrateResult run_calibration(const CalibrationConfig& c, const CalibrateOptio
           if (!shared) v[i] = start[i];
         }
       }
-      v = cal.fit(v, others, 1.0 / 16, "without " + c.designs[d].name);
+      const double before = cal.elapsed();
+      v = cal.fit(v, others, 1.0 / 16,
+                  "fit " + std::to_string(d + 2) + " of " + std::to_string(c.designs.size() + 1) +
+                      ", without " + c.designs[d].name);
+      loo_seconds += cal.elapsed() - before;
+      const size_t left = c.designs.size() - d - 1;
+      std::fprintf(stderr, "calibrate %s: fit %zu of %zu done at %s; about %s left\n",
+                   c.name.c_str(), d + 2, c.designs.size() + 1, clock_text(cal.elapsed()).c_str(),
+                   clock_text(loo_seconds / static_cast<double>(d + 1) * left).c_str());
       cal.estimate({v}, {d});
       const json& r = cal.report(d, v);
       for (const std::string& row : c.rows) {

@@ -28,6 +28,31 @@ fs::path write_file(const fs::path& dir, const std::string& body) {
   return file;
 }
 
+// A fit whose out: is inside the shipped configs goes to reports/calibration/NAME instead,
+// unless --in-place; --check still reads the file's own out.
+TEST(Calibrate, NeverReplacesShippedConfigsUnlessAsked) {
+  const fs::path dir = fresh_dir("calibrate_shipped");
+  fs::create_directories(dir);
+  const fs::path shipped = fs::path(TD3SIM_CONFIGS) / "hw" / "never_written_by_a_test";
+  const fs::path file = dir / "calibration.yaml";
+  std::ofstream(file) << "name: shipped_tiny\nenv: hopper\niterations: 2\nbase: u50/base\npaper: "
+                      << kPaper << "\nout: " << shipped.string()
+                      << "\nrows: [bram36]\ndesigns:\n  bfp12: {variant: bfp12}\n"
+                         "free:\n  hw.resources.shell.bram36: [0, 1000, 100]\ntolerance: 0.01\n";
+  const fs::path redirected = fs::current_path() / "reports" / "calibration" / "shipped_tiny";
+  fs::remove_all(redirected);
+  const Result r = run("calibrate " + file.string() + " --no-leave-one-out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("which holds shipped configs; writing reports/calibration/shipped_tiny "
+                       "instead (--in-place replaces the shipped ones)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(shipped));
+  EXPECT_TRUE(fs::exists(redirected / "calibration.json"));
+  fs::remove_all(fs::current_path() / "reports" / "calibration" / "shipped_tiny");
+  expect_refused("calibrate " + file.string() + " --in-place --out " + dir.string(), "--out");
+}
+
 // The shell's BRAM adds to every design's BRAM, so fitting it alone to one design's BRAM cell
 // must land on the paper's value to within a block; with two designs it lands between their
 // two optima, and leaving one out predicts it from the other's.
@@ -42,6 +67,17 @@ TEST(Calibrate, FitsAKnownOptimumAndPredictsEachDesignFromTheOther) {
                                    "constraints: [\"bfp12.bram36 < bfp24.bram36\"]\n");
   const Result r = run("calibrate " + file.string() + " --jobs 2");
   ASSERT_EQ(r.code, 0) << r.err;
+  // What it does, said as it goes: the fits that follow, each pass, the time left.
+  EXPECT_NE(r.err.find("calibrate tiny: 3 fits: all 2 designs, then one without each design "
+                       "(leave one out); each ends when every step is below 0.0005, or after "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("calibrate tiny: fit 1 of 3, all designs: pass 1, cost "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("calibrate tiny: fit 1 of 3 done at "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("calibrate tiny: fit 3 of 3, without bfp24: pass 1, "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("calibrate tiny: fit 3 of 3 done at "), std::string::npos) << r.err;
   const json j = json::parse(read(dir / "out" / "calibration.json"));
   const double shell = j["fitted"]["hw.resources.shell.bram36"]["value"];
   const double e12 = j["cells"]["bfp12"]["bram36"]["error"],
