@@ -271,7 +271,8 @@ SweepResult run_sweep(const SweepConfig& sweep, const std::vector<SweepRun>& run
                          std::to_string(total + result.skipped) + " done, " +
                          std::to_string(running.size()) + " running";
       for (const auto& [p, t] : running) {
-        line += "  " + t.label() + " " + run_progress(t);
+        const std::string step = run_progress(t);
+        line += "  " + t.label() + (step.empty() ? " starting" : " at step " + step);
       }
       std::fprintf(stderr, "%s%s%s", tty ? "\r" : "", line.c_str(), tty ? "   " : "\n");
       std::fflush(stderr);

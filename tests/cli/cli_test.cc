@@ -314,5 +314,22 @@ TEST(Cli, EstimatesPhaseTableIsInPipelineOrderWithBusyAndElapsed) {
   }
 }
 
+// A sweep's progress line names each running run and the step it is at.
+TEST(Cli, ASweepsProgressLineShowsEachRunsStep) {
+  const fs::path dir = fresh_dir("sweep_progress");
+  fs::create_directories(dir);
+  std::ofstream(dir / "s.yaml") << "name: progress\nenvs: [hopper]\nvariants: [td3_ori]\n"
+                                   "seeds: [1]\nsteps: 1500\nout: "
+                                << (dir / "runs").string()
+                                << "\nset:\n  run.model: functional\n  td3.start_steps: 200\n"
+                                   "  run.eval_every: 1500\n  run.eval_episodes: 1\n"
+                                   "  run.progress_seconds: 0.1\n";
+  const Result r = run("sweep " + (dir / "s.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("sweep progress: 0/1 done, 1 running  hopper/td3_ori/seed1 at step "),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace td3sim
