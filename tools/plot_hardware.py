@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Bar plots of Tables III and IV from `td3sim report` output, model beside paper: FIPS per
-design (the paper's Fig. 7, with the paper's CPU and GPU and this machine's CPU), power and
-FIPS/W, and resource utilisation of the device.
+design (the paper's Fig. 7, with the paper's CPU and GPU and this machine's CPU when the report
+timed it), power and FIPS/W with the model's power split into static and each module's dynamic
+power, and resource utilisation of the device against its capacity.
 
     /usr/bin/python3 tools/plot_hardware.py reports [--out reports]
     (python3-matplotlib: tools/setup.sh --report)
@@ -17,7 +18,7 @@ import sys
 from plotting import pyplot
 
 # The U50's capacity (Table IV's last row), for utilisation.
-CAPACITY = {"ff": 1743360, "lut": 871680, "bram36": 1344, "dsp": 5952}
+CAPACITY = {"ff": 1743360, "lut": 871680, "bram36": 1344, "dsp": 5952, "uram": 640}
 
 
 def read_cells(path):
@@ -39,8 +40,12 @@ def read_cells(path):
 def bars(ax, designs, model, paper, ylabel):
     x = range(len(designs))
     w = 0.4
-    ax.bar([i - w / 2 for i in x], model, w, label="td3sim model")
-    ax.bar([i + w / 2 for i in x], [p if p is not None else 0 for p in paper], w, label="paper")
+    if all(p is None for p in paper):  # the model's alone (URAM: not in the paper)
+        ax.bar(list(x), model, 2 * w, label="td3sim model")
+    else:
+        ax.bar([i - w / 2 for i in x], model, w, label="td3sim model")
+        ax.bar([i + w / 2 for i in x], [p if p is not None else 0 for p in paper], w,
+               label="paper")
     ax.set_xticks(list(x))
     ax.set_xticklabels(designs, rotation=20)
     ax.set_ylabel(ylabel)
@@ -82,22 +87,45 @@ def main():
             ax.axhline(t3[("fips", platform)][1], color="black", linestyle=style, linewidth=0.8,
                        label=f"paper's {platform.upper()}")
     ax.legend()
-    ax.set_title("FIPS on Hopper (paper's Fig. 7)")
+    ax.set_title("FIPS on Hopper (the paper's Fig. 7)")
     save(fig, "fips")
 
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(16, 4.8))
     bars(left, designs, [t3[("power_w", d)][0] for d in designs],
          [t3[("power_w", d)][1] for d in designs], "power (W)")
-    bars(right, designs, [t3[("fips_per_w", d)][0] for d in designs],
+    left.set_title("Power (Table III)")
+    bars(middle, designs, [t3[("fips_per_w", d)][0] for d in designs],
          [t3[("fips_per_w", d)][1] for d in designs], "FIPS / W")
+    middle.set_title("FIPS per watt (Table III)")
+    # The model's split: static, then each module's dynamic power, stacked.
+    modules = sorted({row.split(".", 1)[1] for row, _ in t3 if row.startswith("dynamic_w.")})
+    if ("static_w", designs[0]) in t3:
+        bottom = [t3[("static_w", d)][0] for d in designs]
+        right.bar(designs, bottom, label="static", color="lightgray")
+        for m in modules:
+            w = [t3.get((f"dynamic_w.{m}", d), (0.0, None))[0] for d in designs]
+            if max(w) <= 0:
+                continue
+            right.bar(designs, w, bottom=bottom, label=m)
+            bottom = [b + x for b, x in zip(bottom, w)]
+        right.set_ylim(min(t3[("static_w", d)][0] for d in designs) * 0.95, max(bottom) * 1.02)
+        right.set_ylabel("power (W), axis from near the static power")
+        right.tick_params(axis="x", rotation=20)
+        right.legend(fontsize="x-small", ncol=2)
+    right.set_title("Model: static + dynamic per module")
     save(fig, "power")
 
-    fig, axes = plt.subplots(1, 4, figsize=(15, 4.5))
-    for ax, resource in zip(axes, ("ff", "lut", "bram36", "dsp")):
+    resources = [r for r in ("ff", "lut", "bram36", "dsp", "uram") if (r, designs[0]) in t4]
+    fig, axes = plt.subplots(1, len(resources), figsize=(3.4 * len(resources), 4.5))
+    for ax, resource in zip(axes, resources):
         bars(ax, designs, [100 * t4[(resource, d)][0] / CAPACITY[resource] for d in designs],
-             [100 * t4[(resource, d)][1] / CAPACITY[resource] for d in designs],
+             [100 * t4[(resource, d)][1] / CAPACITY[resource]
+              if t4[(resource, d)][1] is not None else None for d in designs],
              f"{resource} (% of the U50)")
-        ax.axhline(100, color="red", linewidth=0.8)
+        ax.axhline(100, color="red", linewidth=0.8, label="U50 capacity")
+        ax.set_title(f"{resource.upper()} (Table IV)" if resource != "uram"
+                     else "URAM (model only)")
+        ax.legend(fontsize="small")
     save(fig, "resources")
     print(f"plot_hardware: wrote fips, power, resources (.png, .svg) to {out}")
     return 0

@@ -231,6 +231,25 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
                  number(a[key].get<double>(), "%.6g") + ",,\n";
         }
       }
+      // Power split: the static power and each module's dynamic power (model only).
+      md += "\n| power: static + dynamic W (the largest dynamic part) | | | |";
+      for (const std::string& d : designs) {
+        const nlohmann::json& p = runs[d]["power"];
+        std::string largest;
+        double most = -1;
+        for (const auto& [unit, w] : p["units_w"].items()) {
+          csv += "dynamic_w." + unit + "," + d + "," + t["variants"][d].Scalar() + "," +
+                 number(w.get<double>(), "%.6g") + ",,\n";
+          if (w.get<double>() > most) most = w.get<double>(), largest = unit;
+        }
+        for (const char* key : {"static_w", "dynamic_w"}) {
+          csv += std::string(key) + "," + d + "," + t["variants"][d].Scalar() + "," +
+                 number(p[key].get<double>(), "%.6g") + ",,\n";
+        }
+        md += " " + number(p["static_w"].get<double>(), "%.2f") + " + " +
+              number(p["dynamic_w"].get<double>(), "%.2f") + " (" + largest + " " +
+              number(most, "%.2f") + ") |";
+      }
       // The clock each design runs at and what sets it (docs/accelerator.md, "Timing closure");
       // the paper states 160 MHz for TD3lite.
       md += "\n| clock, MHz (what sets it; f_max) | | | |";
@@ -277,6 +296,8 @@ ReportResult hardware_report(const std::string& out_dir, const std::string& pape
       md += "\n| uram (not in the paper) |";
       for (const std::string& d : designs) {
         md += " " + number(runs[d]["resources"]["total"]["uram"].get<double>(), "%.0f") + " |";
+        csv += "uram," + d + "," + t["variants"][d].Scalar() + "," +
+               number(runs[d]["resources"]["total"]["uram"].get<double>(), "%.6g") + ",,\n";
       }
       md += "\n";
     }

@@ -73,7 +73,10 @@ with tempfile.TemporaryDirectory() as tmp:
         "row,design,variant,model,paper,change_pct\n" + "fips,cpu,,,123,\nfips,gpu,,,320,\n" +
         "".join(f"{row},{d},{d},{v},{v * 1.1},-9\n" for row, v in
                 (("fips", 500), ("power_w", 25), ("fips_per_w", 20)) for d in designs) +
-        "fips,this_cpu,td3_ori,150,,\n")
+        "fips,this_cpu,td3_ori,150,,\n" +
+        "".join(f"static_w,{d},{d},20,,\ndynamic_w,{d},{d},5,,\n"
+                f"dynamic_w.systolic_array,{d},{d},4,,\ndynamic_w.wuu,{d},{d},1,,\n"
+                for d in designs))
     (reports / "table4.csv").write_text(
         "row,design,variant,model,paper,change_pct\n" +
         "".join(f"{row},{d},{d},{v},{v},0\n" for row, v in
@@ -83,6 +86,10 @@ with tempfile.TemporaryDirectory() as tmp:
     for name in ("fips", "power", "resources"):
         assert (reports / f"{name}.png").read_bytes().startswith(b"\x89PNG"), name
         assert "<svg" in (reports / f"{name}.svg").read_text(), name
+    power_svg = (reports / "power.svg").read_text()
+    for label in ("static + dynamic per module", "systolic_array", "wuu", "Power (Table III)"):
+        assert label in power_svg, label
+    assert "U50 capacity" in (reports / "resources.svg").read_text()
     r = subprocess.run([sys.executable, hw_script, str(root / "empty")], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "plot_hardware: error" in r.stderr, r.stderr

@@ -334,6 +334,28 @@ TEST(Report, TablesFromRunsBesideThePaper) {
     }
   }
   EXPECT_EQ(t3.find("this_cpu"), std::string::npos) << "this CPU is timed when asked" << t3;
+  // Each design's power, split: static plus every module's dynamic power is the total.
+  for (const char* d : {"td3_ori", "ts1", "bfp24", "bfp12", "td3lite"}) {
+    double parts = 0, dynamic_parts = 0;
+    size_t at = 0;
+    int modules = 0;
+    const std::string suffix = std::string(",") + d + ",";
+    while ((at = t3.find("\ndynamic_w.", at + 1)) != std::string::npos) {
+      const size_t comma = t3.find(',', at);
+      if (t3.compare(comma, suffix.size(), suffix) != 0) continue;
+      dynamic_parts += std::stod(t3.substr(t3.find(',', comma + suffix.size()) + 1));
+      ++modules;
+    }
+    auto value = [&](const std::string& row) {
+      const size_t r = t3.find("\n" + row + suffix);
+      EXPECT_NE(r, std::string::npos) << row << d;
+      return std::stod(t3.substr(t3.find(',', r + 1 + row.size() + suffix.size()) + 1));
+    };
+    parts = value("static_w") + dynamic_parts;
+    EXPECT_GE(modules, 9) << d;
+    EXPECT_NEAR(dynamic_parts, value("dynamic_w"), 1e-4) << d;
+    EXPECT_NEAR(parts, value("power_w"), 1e-4) << d;
+  }
   EXPECT_NE(read(out / "table3.md")
                 .find("This CPU was not timed (`td3sim report "
                       "--cpu-iterations 300`"),
