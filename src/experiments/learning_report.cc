@@ -308,6 +308,7 @@ ReportResult learning_report(const std::string& runs_dir, const std::string& out
   for (const auto& table : paper) {
     const std::string name = table.first.Scalar();
     const YAML::Node t = table.second;
+    if (t["variants"]) continue;  // a hardware table (III, IV): write_hardware_report's
     std::vector<std::string> columns;
     for (const auto& c : t["columns"]) columns.push_back(c.Scalar());
     auto paper_value = [&](const std::string& env, const std::string& variant) {

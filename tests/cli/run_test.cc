@@ -325,6 +325,9 @@ TEST(Report, TablesFromRunsBesideThePaper) {
   // Tables III and IV come with every report: the five U50 designs through the model, one CSV
   // row per cell (docs/calibration.md and its test hold the values).
   const std::string t3 = read(out / "table3.csv"), t4 = read(out / "table4.csv");
+  for (const char* t : {"table3_stats.csv", "table4_stats.csv"}) {
+    EXPECT_FALSE(fs::exists(out / t)) << t << ": Tables III and IV have no learning statistics";
+  }
   for (const char* d : {"td3_ori", "ts1", "bfp24", "bfp12", "td3lite"}) {
     for (const char* row : {"fips,", "power_w,", "fips_per_w,"}) {
       EXPECT_NE(t3.find(std::string("\n") + row + d + ","), std::string::npos) << row << d;
