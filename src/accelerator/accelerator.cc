@@ -1,5 +1,6 @@
 #include "accelerator/accelerator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -89,8 +90,22 @@ std::unique_ptr<modules::UnitModel> Accelerator::make_unit(Unit u, td3::Datapath
 void Accelerator::attach(modules::Sequencer& controller) {
   controller_ = &controller;
   accounted_.push_back({"controller", &controller});
+  link_index_ = accounted_index("pcie_bridge");
   counts_at_mark_.assign(accounted_.size(), modules::Counts{});
-  training_counts_.assign(accounted_.size(), modules::Counts{});
+  reset_period();
+  training_.counts = steady_.counts = period_.counts;
+  controller.observe_commands(this);
+}
+
+void Accelerator::Window::add(const IterationTime& t, const std::vector<modules::Counts>& c) {
+  time += t;
+  for (size_t u = 0; u < counts.size(); ++u) {
+    for (int k = 0; k < modules::kCounterCount; ++k) counts[u][k] += c[u][k];
+  }
+}
+
+void Accelerator::reset_period() {
+  period_ = Window{IterationTime{}, 0, std::vector<modules::Counts>(accounted_.size())};
 }
 
 size_t Accelerator::accounted_index(const std::string& name) const {
@@ -102,28 +117,81 @@ size_t Accelerator::accounted_index(const std::string& name) const {
 
 IterationTime Accelerator::since_mark(uint64_t now_ps) {
   IterationTime t;
-  const std::array<uint64_t, td3::kStageCount>& stages = controller_->stage_cycles();
-  for (int s = 0; s < td3::kStageCount; ++s) t.stage_cycles[s] = stages[s] - stages_at_mark_[s];
   t.pcie_ps = pcie_.link_ps() - pcie_at_mark_;
   t.host_ps = host_ps_ - host_at_mark_;
   t.elapsed_ps = now_ps - time_at_mark_;
-  stages_at_mark_ = stages;
   pcie_at_mark_ = pcie_.link_ps();
   host_at_mark_ = host_ps_;
   time_at_mark_ = now_ps;
   return t;
 }
 
-void Accelerator::add_actions_since_mark(bool training) {
-  for (size_t u = 0; u < accounted_.size(); ++u) {
-    const modules::Counts& now = accounted_[u].unit->stats().counts();
-    if (training) {
-      for (int c = 0; c < modules::kCounterCount; ++c) {
-        training_counts_[u][c] += now[c] - counts_at_mark_[u][c];
-      }
-    }
-    counts_at_mark_[u] = now;
+std::vector<modules::Counts> Accelerator::link_actions_since_mark() {
+  std::vector<modules::Counts> since(accounted_.size());
+  const modules::Counts& now = pcie_.stats().counts();
+  for (int c = 0; c < modules::kCounterCount; ++c) {
+    since[link_index_][c] = now[c] - counts_at_mark_[link_index_][c];
   }
+  counts_at_mark_[link_index_] = now;
+  return since;
+}
+
+std::vector<modules::Counts> Accelerator::counts_now() const {
+  std::vector<modules::Counts> now(accounted_.size());
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    if (u != link_index_) now[u] = accounted_[u].unit->stats().counts();
+  }
+  return now;
+}
+
+void Accelerator::command_begins(modules::Command c) {
+  open_.push_back({c, counts_now(), std::vector<modules::Counts>(accounted_.size()),
+                   controller_->stage_cycles(), {}});
+}
+
+void Accelerator::command_ends(modules::Command c) {
+  if (open_.empty() || open_.back().command != c) {
+    throw std::logic_error("accelerator: a command ended that did not begin");
+  }
+  const Open o = std::move(open_.back());
+  open_.pop_back();
+  // Its own work: the counters' change, less that of the commands inside it.
+  std::vector<modules::Counts> counts = counts_now();
+  std::array<uint64_t, td3::kStageCount> stages = controller_->stage_cycles();
+  for (size_t u = 0; u < counts.size(); ++u) {
+    for (int k = 0; k < modules::kCounterCount; ++k) counts[u][k] -= o.at[u][k] + o.inner[u][k];
+  }
+  for (int s = 0; s < td3::kStageCount; ++s) stages[s] -= o.stages_at[s] + o.inner_stages[s];
+  if (!open_.empty()) {
+    Open& outer = open_.back();
+    for (size_t u = 0; u < counts.size(); ++u) {
+      for (int k = 0; k < modules::kCounterCount; ++k) outer.inner[u][k] += counts[u][k];
+    }
+    for (int s = 0; s < td3::kStageCount; ++s) outer.inner_stages[s] += stages[s];
+  }
+  // Whose step: a decision opens the next one; a store is the last decision's step; a training
+  // iteration the last store's.
+  if (c == modules::Command::decide) {
+    Pending p;
+    p.record.step = next_step_++;
+    p.counts.assign(accounted_.size(), modules::Counts{});
+    pending_.push_back(std::move(p));
+  }
+  const int64_t step = c == modules::Command::decide  ? next_step_ - 1
+                       : c == modules::Command::store ? next_step_ - 1
+                                                      : stored_step_;
+  if (c == modules::Command::store) stored_step_ = step;
+  if (pending_.empty() || step < pending_.front().record.step) {
+    throw std::logic_error("accelerator: a command for a step already committed");
+  }
+  Pending& p = pending_[static_cast<size_t>(step - pending_.front().record.step)];
+  for (size_t u = 0; u < counts.size(); ++u) {
+    for (int k = 0; k < modules::kCounterCount; ++k) p.counts[u][k] += counts[u][k];
+  }
+  for (int s = 0; s < td3::kStageCount; ++s) p.record.time.stage_cycles[s] += stages[s];
+  if (c == modules::Command::store) p.stored = true;
+  if (c == modules::Command::train) p.train_done = true;
+  commit_completed();
 }
 
 uint64_t Accelerator::host_step(double measured_seconds) {
@@ -135,52 +203,122 @@ uint64_t Accelerator::host_step(double measured_seconds) {
 }
 
 void Accelerator::end_iteration(bool trained, uint64_t now_ps) {
-  const IterationTime t = since_mark(now_ps);
-  last_ = t;
-  all_total_ += t;
-  ++all_iterations_;
-  if (trained) {
-    training_total_ += t;
-    ++training_iterations_;
-  }
-  add_actions_since_mark(trained);
+  last_ = since_mark(now_ps);
   last_trained_ = trained;
+  ++all_iterations_;
+  // The host's side of the oldest iteration it has not ended yet.
+  auto it = std::find_if(pending_.begin(), pending_.end(),
+                         [](const Pending& p) { return !p.host_done; });
+  if (it == pending_.end()) throw std::logic_error("accelerator: an iteration without a decision");
+  it->host_done = true;
+  it->trained = trained;
+  it->record.time.host_ps = last_.host_ps;
+  it->record.time.pcie_ps = last_.pcie_ps;
+  it->record.time.elapsed_ps = last_.elapsed_ps;
+  const std::vector<modules::Counts> link = link_actions_since_mark();
+  for (int k = 0; k < modules::kCounterCount; ++k) it->counts[link_index_][k] += link[link_index_][k];
+  commit_completed();
+}
+
+void Accelerator::commit_completed() {
+  while (!pending_.empty()) {
+    const Pending& p = pending_.front();
+    if (!p.host_done || !p.stored || (p.trained && !p.train_done)) return;
+    commit(p.record, p.trained, p.counts);
+    pending_.pop_front();
+  }
+}
+
+void Accelerator::commit(StepRecord record, bool trained,
+                         const std::vector<modules::Counts>& counts) {
+  all_total_ += record.time;
+  if (trained) {
+    training_.add(record.time, counts);
+    record.training_index = ++training_.iterations;
+    if (refilling_) {
+      refilling_ = false;
+    } else {
+      period_.add(record.time, counts);
+      if (++period_.iterations == config_.td3.policy_delay) {
+        steady_.add(period_.time, period_.counts);
+        steady_.iterations += period_.iterations;
+        reset_period();
+      }
+    }
+  }
+  if (keep_records_) records_.push_back(record);
+}
+
+std::vector<StepRecord> Accelerator::take_records() {
+  std::vector<StepRecord> out;
+  out.swap(records_);
+  return out;
 }
 
 void Accelerator::fence(uint64_t now_ps) {
+  // The controller is idle: every iteration the host has ended is done.
+  commit_completed();
+  if (!pending_.empty()) throw std::logic_error("accelerator: a fence with work in flight");
   const IterationTime t = since_mark(now_ps);
+  const std::vector<modules::Counts> link = link_actions_since_mark();
   all_total_ += t;
-  if (last_trained_) training_total_ += t;
-  add_actions_since_mark(last_trained_);
+  if (last_trained_) training_.add(t, link);
+  // A drain (the overlapped flow): the period it cut is not steady, and neither is the iteration
+  // after it, which has no training to run beside. Sequentially nothing was in flight.
+  if (overlapped()) {
+    reset_period();
+    refilling_ = true;
+  }
 }
 
 double Accelerator::seconds(const IterationTime& t) const {
   return overlapped() ? t.elapsed_seconds() : t.busy_seconds(clock_);
 }
 
+namespace {
+
+using Named = std::map<std::string, uint64_t>;
+
+Named named(const modules::UnitStats& stats, const modules::Counts& counts) {
+  Named out;
+  for (const auto& [name, count] : stats.actions()) {
+    out[name] = counts[static_cast<size_t>(modules::counter_named(name))];
+  }
+  return out;
+}
+
+modules::Counts counts_of(const Named& actions) {
+  modules::UnitStats counted;
+  counted.restore(0, actions);
+  return counted.counts();
+}
+
+}  // namespace
+
 json Accelerator::save() const {
   json j;
   j["stage_cycles"] = controller_->stage_cycles();
-  j["training_stage_cycles"] = training_total_.stage_cycles;
-  j["training_host_ps"] = training_total_.host_ps;
-  j["training_pcie_ps"] = training_total_.pcie_ps;
-  j["training_elapsed_ps"] = training_total_.elapsed_ps;
+  j["training_stage_cycles"] = training_.time.stage_cycles;
+  j["training_host_ps"] = training_.time.host_ps;
+  j["training_pcie_ps"] = training_.time.pcie_ps;
+  j["training_elapsed_ps"] = training_.time.elapsed_ps;
   j["all_elapsed_ps"] = all_total_.elapsed_ps;
-  j["training_iterations"] = training_iterations_;
+  j["training_iterations"] = training_.iterations;
   j["all_stage_cycles"] = all_total_.stage_cycles;
   j["all_host_ps"] = all_total_.host_ps;
   j["all_pcie_ps"] = all_total_.pcie_ps;
   j["all_iterations"] = all_iterations_;
   j["host_ps"] = host_ps_;
   j["pcie_ps"] = pcie_.link_ps();
+  // A checkpoint follows a fence: nothing is in flight. The steady window, and the period in
+  // progress with whether the next iteration refills (a sequential run carries them on).
+  j["steady"] = save_window(steady_);
+  j["period"] = save_window(period_);
+  j["refilling"] = refilling_;
   for (size_t u = 0; u < accounted_.size(); ++u) {
     const modules::UnitStats& stats = accounted_[u].unit->stats();
-    std::map<std::string, uint64_t> actions = stats.actions(), training;
-    for (const auto& [name, count] : actions) {
-      training[name] = training_counts_[u][static_cast<size_t>(modules::counter_named(name))];
-    }
-    j["units"][accounted_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", actions}};
-    j["training_actions"][accounted_[u].name] = training;
+    j["units"][accounted_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", stats.actions()}};
+    j["training_actions"][accounted_[u].name] = named(stats, training_.counts[u]);
   }
   return j;
 }
@@ -189,15 +327,16 @@ void Accelerator::restore(const json& j, uint64_t now_ps) {
   // at(), not []: a const json has no value for a missing key, and a crafted checkpoint may lack
   // one (the trainer reports what at() throws).
   controller_->restore_stage_cycles(j.at("stage_cycles"));
-  training_total_.stage_cycles = j.at("training_stage_cycles");
-  training_total_.host_ps = j.at("training_host_ps");
-  training_total_.pcie_ps = j.at("training_pcie_ps");
+  IterationTime& training = training_.time;
+  training.stage_cycles = j.at("training_stage_cycles");
+  training.host_ps = j.at("training_host_ps");
+  training.pcie_ps = j.at("training_pcie_ps");
   // Checkpoints from before the elapsed time was kept were sequential: their phases add up.
   const auto elapsed = [this](const IterationTime& t) {
     return t.host_ps + t.pcie_ps + t.accelerator_cycles() * clock_.period_ps();
   };
-  training_total_.elapsed_ps = j.value("training_elapsed_ps", elapsed(training_total_));
-  training_iterations_ = j.at("training_iterations");
+  training.elapsed_ps = j.value("training_elapsed_ps", elapsed(training));
+  training_.iterations = j.at("training_iterations");
   all_total_.stage_cycles = j.at("all_stage_cycles");
   all_total_.host_ps = j.at("all_host_ps");
   all_total_.pcie_ps = j.at("all_pcie_ps");
@@ -205,7 +344,10 @@ void Accelerator::restore(const json& j, uint64_t now_ps) {
   all_iterations_ = j.at("all_iterations");
   host_ps_ = j.at("host_ps");
   pcie_.restore_link_ps(j.at("pcie_ps"));
-  using Named = std::map<std::string, uint64_t>;
+  // Checkpoints from before the steady window: it starts at the resume.
+  steady_ = restore_window(j.value("steady", json::object()));
+  period_ = restore_window(j.value("period", json::object()));
+  refilling_ = j.value("refilling", true);
   for (size_t u = 0; u < accounted_.size(); ++u) {
     const bool controller = accounted_[u].unit == controller_;
     if (controller && !j.at("units").contains(accounted_[u].name)) {
@@ -218,15 +360,39 @@ void Accelerator::restore(const json& j, uint64_t now_ps) {
     const json& saved = j.at("units").at(accounted_[u].name);
     accounted_[u].unit->stats().restore(saved.at("busy"), saved.at("actions").get<Named>());
     // Checkpoints from before power was windowed have no training counts: they start from zero.
-    const json& training = j.value("training_actions", json::object());
-    modules::UnitStats counted;
-    counted.restore(0, training.contains(accounted_[u].name)
-                           ? training.at(accounted_[u].name).get<Named>()
-                           : Named{});
-    training_counts_[u] = counted.counts();
+    const json& counted = j.value("training_actions", json::object());
+    training_.counts[u] = counts_of(counted.value(accounted_[u].name, Named{}));
   }
+  pending_.clear();
+  open_.clear();
+  next_step_ = all_iterations_;
+  stored_step_ = next_step_ - 1;
   since_mark(now_ps);  // the next iteration counts from the restored counters
-  add_actions_since_mark(false);
+  link_actions_since_mark();
+}
+
+json Accelerator::save_window(const Window& w) const {
+  json j = {{"stage_cycles", w.time.stage_cycles}, {"host_ps", w.time.host_ps},
+            {"pcie_ps", w.time.pcie_ps},           {"elapsed_ps", w.time.elapsed_ps},
+            {"iterations", w.iterations},          {"actions", json::object()}};
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    j["actions"][accounted_[u].name] = named(accounted_[u].unit->stats(), w.counts[u]);
+  }
+  return j;
+}
+
+Accelerator::Window Accelerator::restore_window(const json& j) const {
+  Window w{IterationTime{}, 0, std::vector<modules::Counts>(accounted_.size())};
+  if (j.empty()) return w;
+  w.time.stage_cycles = j.at("stage_cycles");
+  w.time.host_ps = j.at("host_ps");
+  w.time.pcie_ps = j.at("pcie_ps");
+  w.time.elapsed_ps = j.at("elapsed_ps");
+  w.iterations = j.at("iterations");
+  for (size_t u = 0; u < accounted_.size(); ++u) {
+    w.counts[u] = counts_of(j.at("actions").value(accounted_[u].name, Named{}));
+  }
+  return w;
 }
 
 }  // namespace td3sim

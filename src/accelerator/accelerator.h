@@ -7,12 +7,14 @@
 // The driver tells the accelerator where each full iteration ends (end_iteration) and where a
 // fence completes, in its own time (picoseconds since the start); the accelerator splits each
 // iteration's time into busy time by phase (host, PCIe and the controller's stages) and counts
-// each unit's actions in the training iterations (the window of FIPS and power). Its report is
+// each unit's actions in the training iterations and in their steady state (the window of FIPS
+// and power: whole policy periods, each iteration after a drained pipeline left out). Its report is
 // summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, buffers, HBM,
 // resources and power, all built from one list of accounted parts found by name.
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -52,7 +54,18 @@ struct IterationTime {
 // resources (its report's "resources") when they do not fit; "" when they do.
 std::string design_misfit(const nlohmann::json& resources);
 
-class Accelerator {
+// One full iteration (a host step and the controller's commands for it), once all of it is done:
+// the host's side (host and PCIe time, and the elapsed time from the end of the previous
+// iteration on the host's side) and the work of its own commands: its decision, its store and
+// its training iteration, wherever they ran. In the overlapped flow the training of step t runs
+// during the host's step t + 1, so the two complete apart; a record joins them by the step.
+struct StepRecord {
+  int64_t step = 0;            // the iteration's index in the run (0-based)
+  int64_t training_index = 0;  // 1-based among the training iterations; 0: it did not train
+  IterationTime time;
+};
+
+class Accelerator : private modules::CommandObserver {
  public:
   // `datapath`: what the accelerator computes (the golden agent, or nothing: timing only). The
   // weight buffer holds every network and the optimizer's state of the trained ones.
@@ -67,15 +80,20 @@ class Accelerator {
     return static_cast<U&>(*units_[static_cast<size_t>(index(u))]);
   }
   env::PcieLink& pcie() { return pcie_; }
-  // The driver's controller: accounted as `controller`; its stage cycles are the iterations'
-  // accelerator time. Called once, before the first iteration.
+  // The driver's controller: accounted as `controller`; its commands' stage cycles and actions
+  // are the iterations' accelerator time and work. Called once, before the first iteration.
   void attach(modules::Sequencer& controller);
+  // Keep each completed iteration's record for take_records() (cycles.csv's rows).
+  void keep_records(bool keep) { keep_records_ = keep; }
+  std::vector<StepRecord> take_records();
 
   // The host's side, in the driver's time. A MuJoCo step that took `measured_seconds` here: its
   // modelled picoseconds (hw.host.step_time: env.host_step_us, or the measured time), counted.
-  // The end of a full iteration (`trained`: it trained; its time and actions count for FIPS and
-  // power); a fence completed (its time joins the last iteration's); the driver's end (the
-  // report's kernel_seconds).
+  // The end of a full iteration (`trained`: it trained; its time and actions count for the
+  // training totals, and for FIPS and power once it completes a policy period of the steady
+  // state); a fence completed (its time joins the last iteration's totals; the period in
+  // progress is dropped, and so is the iteration after it, which refills the pipeline); the
+  // driver's end (the report's kernel_seconds).
   uint64_t host_step(double measured_seconds);
   void end_iteration(bool trained, uint64_t now_ps);
   void fence(uint64_t now_ps);
@@ -84,10 +102,27 @@ class Accelerator {
   // The seconds an IterationTime counts for in this flow: the busy sum (sequential) or the
   // elapsed time (overlapped).
   double seconds(const IterationTime& t) const;
-  const IterationTime& training_total() const { return training_total_; }
-  int64_t training_iterations() const { return training_iterations_; }
+  const IterationTime& training_total() const { return training_.time; }
+  int64_t training_iterations() const { return training_.iterations; }
+  // The host's side of the last iteration that ended (host, PCIe and elapsed time).
   const IterationTime& last_iteration() const { return last_; }
+  // Training iterations per second in the steady state (steady_window()), or over every training
+  // iteration while fewer than one steady period has passed.
   double fips() const;
+  // FIPS and power's window: training iterations in whole policy periods (td3.policy_delay
+  // iterations, one actor step each), leaving out the first training iteration after the start
+  // and after every fence (in the overlapped flow it refills the pipeline the fence drained) and
+  // the fences' own time (the drain). Every such period takes the same time and actions, so FIPS
+  // and power do not move with the number of iterations once it holds one period.
+  struct Window {
+    IterationTime time;
+    int64_t iterations = 0;
+    std::vector<modules::Counts> counts;  // by accounted part
+    void add(const IterationTime& t, const std::vector<modules::Counts>& counts);
+  };
+  // The steady window, or, while it is empty, every training iteration's (steady() says which).
+  const Window& fips_window() const { return steady() ? steady_ : training_; }
+  bool steady() const { return steady_.iterations > 0; }
   // summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, traffic.
   nlohmann::json report() const;
   // FF, LUT, BRAM36 and DSP per module, the shell, the total and the device's capacity.
@@ -111,8 +146,19 @@ class Accelerator {
   modules::Costing costing() const;
   // Each unit's resources, then the shell's: the parts resources() and closure() add up.
   std::vector<std::pair<std::string, modules::Resources>> resource_parts() const;
-  IterationTime since_mark(uint64_t now_ps);  // the time since the mark; moves the mark
-  void add_actions_since_mark(bool training);
+  // The host's side since the mark (host, PCIe, elapsed time; the link's actions); moves it.
+  IterationTime since_mark(uint64_t now_ps);
+  std::vector<modules::Counts> link_actions_since_mark();
+  // Every part's counters now, and the controller's stage cycles.
+  std::vector<modules::Counts> counts_now() const;
+  void command_begins(modules::Command c) override;
+  void command_ends(modules::Command c) override;
+  // Commits the iterations at the front whose every part is done, in order.
+  void commit_completed();
+  void commit(StepRecord record, bool trained, const std::vector<modules::Counts>& counts);
+  void reset_period();
+  nlohmann::json save_window(const Window& w) const;
+  Window restore_window(const nlohmann::json& j) const;
   size_t accounted_index(const std::string& name) const;
 
   Config config_;
@@ -131,12 +177,34 @@ class Accelerator {
   std::vector<Entry> accounted_;
   // The counters at the end of the previous iteration (or fence): each iteration counts what
   // happened since. Each unit's counts at the mark, and summed over the training iterations.
-  std::array<uint64_t, td3::kStageCount> stages_at_mark_{};
   uint64_t pcie_at_mark_ = 0, host_ps_ = 0, host_at_mark_ = 0, time_at_mark_ = 0, end_ps_ = 0;
   bool last_trained_ = false;
-  std::vector<modules::Counts> counts_at_mark_, training_counts_;
-  IterationTime last_, training_total_, all_total_;
-  int64_t training_iterations_ = 0, all_iterations_ = 0;
+  std::vector<modules::Counts> counts_at_mark_;
+  IterationTime last_, all_total_;
+  size_t link_index_ = 0;  // the PCIe link's place in accounted_: counted on the host's side
+  // Iterations not yet committed, by step from the oldest; the commands in progress (a decision
+  // may run inside a training iteration), each with the counters at its start and what the
+  // commands inside it did.
+  struct Pending {
+    StepRecord record;
+    std::vector<modules::Counts> counts;
+    bool host_done = false, trained = false, stored = false, train_done = false;
+  };
+  std::deque<Pending> pending_;
+  struct Open {
+    modules::Command command;
+    std::vector<modules::Counts> at, inner;
+    std::array<uint64_t, td3::kStageCount> stages_at{}, inner_stages{};
+  };
+  std::vector<Open> open_;
+  int64_t next_step_ = 0, stored_step_ = -1;
+  bool keep_records_ = false;
+  std::vector<StepRecord> records_;
+  int64_t all_iterations_ = 0;
+  // Every training iteration (fences' time included); the steady state's complete periods; the
+  // period in progress; whether the next training iteration refills a drained pipeline.
+  Window training_, steady_, period_;
+  bool refilling_ = true;
 };
 
 }  // namespace td3sim

@@ -14,12 +14,14 @@ using json = nlohmann::json;
 using modules::Unit;
 
 double Accelerator::fips() const {
-  const double s = seconds(training_total_);
-  return s > 0 ? static_cast<double>(training_iterations_) / s : 0.0;
+  const Window& w = fips_window();
+  const double s = seconds(w.time);
+  return s > 0 ? static_cast<double>(w.iterations) / s : 0.0;
 }
 
 json Accelerator::report() const {
-  const double n = static_cast<double>(std::max<int64_t>(training_iterations_, 1));
+  const double n = static_cast<double>(std::max<int64_t>(training_.iterations, 1));
+  const IterationTime& totals = training_.time;
   json r;
   r["clock_mhz"] = clock_.mhz();  // the clock it ran at
   const modules::Closure c = closure();
@@ -37,30 +39,39 @@ json Accelerator::report() const {
                 {"refusal", c.refusal()},
                 {"implemented", clock_.mhz() == c.achieved_mhz},
                 {"describe", c.describe()}};
-  r["training_iterations"] = training_iterations_;
+  r["training_iterations"] = training_.iterations;
   r["fips"] = fips();
+  // What FIPS (and power) was measured on: the steady state's whole policy periods, or every
+  // training iteration while there was less than one period.
+  const Window& window = fips_window();
+  r["fips_window"] = {{"steady", steady()},
+                      {"iterations", window.iterations},
+                      {"left_out", training_.iterations - window.iterations},
+                      {"period", config_.td3.policy_delay}};
   r["flow"] = overlapped() ? "overlapped" : "sequential";
-  r["seconds_per_iteration"] = seconds(training_total_) / n;
+  // The steady state's iteration: 1 / FIPS.
+  r["seconds_per_iteration"] =
+      window.iterations > 0 ? seconds(window.time) / static_cast<double>(window.iterations) : 0.0;
   // The busy time of all phases, summed: the elapsed time in the sequential flow, more than it in
   // the overlapped one (the difference is the overlap).
-  r["busy_seconds_per_iteration"] = training_total_.busy_seconds(clock_) / n;
+  r["busy_seconds_per_iteration"] = totals.busy_seconds(clock_) / n;
   // Every iteration (random start steps too), and the SystemC kernel's own clock: the two agree
   // when every cycle the model spends is accounted to a phase.
   r["all_iterations"] = {{"count", all_iterations_}, {"seconds", seconds(all_total_)}};
   r["kernel_seconds"] = static_cast<double>(end_ps_) * 1e-12;
   json phases, stages;
   double total = 0;
-  for (const auto& [name, cycles] : training_total_.phase_cycles(clock_)) {
+  for (const auto& [name, cycles] : totals.phase_cycles(clock_)) {
     phases[name] = cycles / n;
     total += cycles / n;
   }
   for (int s = 0; s < td3::kStageCount; ++s) {
     stages[td3::stage_name(td3::Stage(s))] =
-        static_cast<double>(training_total_.stage_cycles[s]) / n;
+        static_cast<double>(totals.stage_cycles[s]) / n;
   }
   r["cycles_per_iteration"] = {{"total", total}, {"by_phase", phases}, {"by_stage", stages}};
   json seconds;
-  for (const auto& [name, cycles] : training_total_.phase_cycles(clock_)) {
+  for (const auto& [name, cycles] : totals.phase_cycles(clock_)) {
     seconds[name] = clock_.seconds(cycles / n);
   }
   r["seconds_per_iteration_by_phase"] = seconds;
@@ -81,7 +92,7 @@ json Accelerator::report() const {
                         array.stats().action(modules::Counter::macs_bfp);
   const double pe = static_cast<double>(array.pe_count());
   const uint64_t array_busy = array.stats().busy_cycles();
-  const modules::Counts& array_training = training_counts_[accounted_index(array.name())];
+  const modules::Counts& array_training = training_.counts[accounted_index(array.name())];
   // The training iterations' MACs, and the FIPS these PEs would reach if every one of them did a
   // useful MAC on every cycle and nothing else took time: the ceiling of any schedule.
   const double macs_per_iteration =
@@ -186,17 +197,18 @@ std::string design_misfit(const json& resources) {
 json Accelerator::power() const {
   const modules::Costing k = costing();
   const modules::EnergyCosts& e = config_.hw.energy;
-  const double seconds = this->seconds(training_total_);
+  const Window& window = fips_window();
+  const double seconds = this->seconds(window.time);
   json units, actions;  // watts by unit, and the actions of the window they are charged for
   double dynamic = 0;
   for (size_t u = 0; u < accounted_.size(); ++u) {
-    const double pj = accounted_[u].unit->energy_pj(training_counts_[u], k);
+    const double pj = accounted_[u].unit->energy_pj(window.counts[u], k);
     const double w = seconds > 0 ? pj * 1e-12 / seconds : 0.0;
     units[accounted_[u].name] = w;
     dynamic += w;
     for (const auto& [name, count] : accounted_[u].unit->stats().actions()) {
       actions[accounted_[u].name][name] =
-          training_counts_[u][static_cast<size_t>(modules::counter_named(name))];
+          window.counts[u][static_cast<size_t>(modules::counter_named(name))];
     }
   }
   const double total = e.static_w + dynamic;

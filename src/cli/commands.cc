@@ -199,6 +199,14 @@ int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options,
   if (const std::string refusal = r["clock"]["refusal"]; !refusal.empty()) {
     spdlog::warn("estimate: {}", refusal);
   }
+  if (const nlohmann::json& w = r["fips_window"]; !w["steady"].get<bool>()) {
+    const int period = w["period"];
+    spdlog::warn(
+        "estimate: -n {} holds no steady period (the first iteration refills the pipeline, then "
+        "td3.policy_delay = {} iterations make one): FIPS and power are over all {} iterations "
+        "and move with -n; give -n {} or more",
+        iterations, period, iterations, period + 1);
+  }
   if (r.contains("trace_files")) {
     spdlog::info("estimate: {}", trace_note(r["trace_files"].get<std::vector<std::string>>()));
   }
@@ -214,8 +222,15 @@ int run_estimate(const ConfigOptions& options, EstimateOptions estimate_options,
       static_cast<long long>(iterations), static_cast<long long>(fill),
       estimate_options.timing_only ? ", timing only" : "");
   std::printf("clock: %s\n", r["clock"]["describe"].get<std::string>().c_str());
-  std::printf("FIPS %.1f (%.1f us per full iteration)\n", r["fips"].get<double>(),
-              r["seconds_per_iteration"].get<double>() * 1e6);
+  const nlohmann::json& window = r["fips_window"];
+  std::printf("FIPS %.1f (%.1f us per full iteration; %s)\n", r["fips"].get<double>(),
+              r["seconds_per_iteration"].get<double>() * 1e6,
+              window["steady"].get<bool>()
+                  ? ("steady state: " + std::to_string(window["iterations"].get<int64_t>()) +
+                     " of the " + std::to_string(iterations) +
+                     " iterations, in whole policy periods after the pipeline's fill")
+                        .c_str()
+                  : "over every iteration: no steady period");
   // Each phase's busy time, in pipeline order; in the overlapped flow they overlap, so their sum
   // exceeds the iteration's elapsed time.
   const double total = r["cycles_per_iteration"]["total"];

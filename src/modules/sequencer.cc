@@ -42,21 +42,26 @@ void Sequencer::run(const td3::Program& program, const Boundary& boundary) {
 void Sequencer::decide(const std::vector<float>& state, bool random, std::vector<float>& action,
                        bool within_training) {
   const int64_t state_bytes = static_cast<int64_t>(state.size() * sizeof(float));
+  begins(Command::decide);
   begin_stage(Stage::decision);
   timeline_.advance(timeline_.memory(Unit::intermediate_buffer, true, state_bytes, 0));
   close_stage();
   run(datapath_.decide(state, random, action), {});
   close_stage();
   if (!within_training) timeline_.drain();
+  ends(Command::decide);
 }
 
 void Sequencer::store(const std::vector<float>& transition) {
+  begins(Command::store);
   begin_stage(Stage::store);
   timeline_.advance(timeline_.store(transition));
   close_stage();
+  ends(Command::store);
 }
 
 void Sequencer::train(const Boundary& boundary) {
+  begins(Command::train);
   const bool updates_actor = datapath_.next_train_updates_actor();
   Boundary settled;
   if (boundary && flow_ == Flow::overlapped) {
@@ -68,6 +73,7 @@ void Sequencer::train(const Boundary& boundary) {
   close_stage();
   timeline_.drain();
   timeline_.advance(0);
+  ends(Command::train);
 }
 
 }  // namespace td3sim::modules

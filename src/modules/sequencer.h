@@ -31,6 +31,18 @@
 
 namespace td3sim::modules {
 
+// The host commands the sequencer carries out.
+enum class Command { decide, store, train };
+
+// Who counts the work of each command: told where each one begins and ends. A decision served
+// inside a training iteration begins and ends inside that iteration's train command.
+class CommandObserver {
+ public:
+  virtual ~CommandObserver() = default;
+  virtual void command_begins(Command c) = 0;
+  virtual void command_ends(Command c) = 0;
+};
+
 class Sequencer : public Accounted, private Observer {
  public:
   // Called before stage `next` of a training iteration, where a decision may be served.
@@ -41,6 +53,8 @@ class Sequencer : public Accounted, private Observer {
             Flow flow, WeightUpdate weight_update);
 
   Flow flow() const { return flow_; }
+  // The accounting's view of the commands (the accelerator's; may be null).
+  void observe_commands(CommandObserver* observer) { commands_ = observer; }
   td3::Datapath& datapath() { return datapath_; }
   // The decision on `state` (a uniform action when `random`) into `action`. Inside a training
   // iteration its intermediate results stay until the iteration drains them.
@@ -67,6 +81,12 @@ class Sequencer : public Accounted, private Observer {
 
  private:
   void run(const td3::Program& program, const Boundary& boundary);
+  void begins(Command c) {
+    if (commands_) commands_->command_begins(c);
+  }
+  void ends(Command c) {
+    if (commands_) commands_->command_ends(c);
+  }
   void begin_stage(td3::Stage s);
   void close_stage();
 
@@ -80,6 +100,7 @@ class Sequencer : public Accounted, private Observer {
   }
 
   Observer* observer_;
+  CommandObserver* commands_ = nullptr;
   td3::Datapath& datapath_;
   Flow flow_;
   UnitStats stats_;

@@ -147,9 +147,7 @@ bool Trainer::loop(const TrainOptions& options) {
     const env::StepResult& r = it.result;
     episode_return_ += r.reward;
     ++episode_length_;
-    if (top_ && it.trained && top_->training_iterations() % config_.run.cycles_every == 0) {
-      write_cycles_row(step_ - 1);
-    }
+    write_cycles_rows();
     if (r.terminated || r.truncated) end_episode(r.terminated, r.truncated);
     if (step_ % config_.run.eval_every == 0) evaluate();
     if (fences_at(step_) && !budget_spent()) {
@@ -209,22 +207,30 @@ void Trainer::end_episode(bool terminated, bool truncated) {
   episode_length_ = 0;  // the host loop has started the next episode
 }
 
-void Trainer::write_cycles_row(int64_t step) {
-  const IterationTime& t = top_->last_iteration();
-  std::string row = std::to_string(step);
-  char cell[40];
-  std::snprintf(cell, sizeof cell, ",%.10g", top_->clock().cycles_in(top_->seconds(t)));
-  row += cell;
-  for (const auto& [name, cycles] : t.phase_cycles(top_->clock())) {
-    std::snprintf(cell, sizeof cell, ",%.10g", cycles);
+void Trainer::write_cycles_rows() {
+  if (!top_) return;
+  for (const StepRecord& r : top_->take_records()) {
+    if (r.training_index == 0 || r.training_index % config_.run.cycles_every != 0) continue;
+    std::string row = std::to_string(r.step);
+    char cell[40];
+    std::snprintf(cell, sizeof cell, ",%.10g", top_->clock().cycles_in(top_->seconds(r.time)));
     row += cell;
+    for (const auto& [name, cycles] : r.time.phase_cycles(top_->clock())) {
+      std::snprintf(cell, sizeof cell, ",%.10g", cycles);
+      row += cell;
+    }
+    append("cycles.csv", row + "\n");
+    ++cycles_rows_;
   }
-  append("cycles.csv", row + "\n");
-  ++cycles_rows_;
+}
+
+void Trainer::fence() {
+  port_->fence();
+  write_cycles_rows();  // every iteration is done
 }
 
 void Trainer::evaluate() {
-  port_->fence();
+  fence();
   const int n = config_.run.eval_episodes;
   double sum = 0, sum_sq = 0, lo = HUGE_VAL, hi = -HUGE_VAL, length = 0;
   for (int e = 0; e < n; ++e) {
@@ -277,7 +283,7 @@ void Trainer::show_progress(double seconds, int64_t steps_done) {
 }
 
 void Trainer::write_summary(double seconds, int64_t steps_done) {
-  port_->fence();
+  fence();
   json s;
   s["env"] = config_.env.name;
   s["model"] = config_.run.model;

@@ -49,6 +49,7 @@ class Trainer {
     if (config.run.model == "systemc") {
       top_ = std::make_unique<Td3liteTop>("td3lite", implemented(config), datapath_,
                                           trace_path(config, dir_ / "trace.vcd"));
+      top_->keep_records(true);  // cycles.csv
     }
     port_ = top_ ? static_cast<env::AgentPort*>(top_.get()) : &golden_;
   }
@@ -63,7 +64,10 @@ class Trainer {
 
   void end_episode(bool terminated, bool truncated);
 
-  void write_cycles_row(int64_t step);  // the training iteration of environment step `step`
+  // cycles.csv's rows for the iterations the accelerator has completed since (every
+  // cycles_every-th training iteration: its own commands' cycles and its host step's time).
+  void write_cycles_rows();
+  void fence();  // the port's fence, then the rows of the iterations it completed
 
   void evaluate();
 

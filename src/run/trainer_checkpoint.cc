@@ -31,7 +31,7 @@ std::vector<const char*> Trainer::csv_files() const {
 }
 
 Trainer::Snapshot Trainer::capture(int64_t protect) {
-  port_->fence();  // what is in flight takes effect on the agent first
+  fence();  // what is in flight takes effect on the agent first
   Snapshot s;
   s.step = step_;
   for_each_layer([&](const std::string& name, td3::Dense<float>& d) {
@@ -104,7 +104,7 @@ void Trainer::rows(td3::ReplayBuffer& rb, int slot, float* packed, bool to_buffe
 }
 
 void Trainer::write_checkpoint(const Snapshot& s) {
-  port_->fence();  // no store may still be on its way into the buffer
+  fence();  // no store may still be on its way into the buffer
   // The rows the checkpoint counts must be on disk before it is.
   for (const char* f : csv_files()) fsync_file((dir_ / f).string());
   CheckpointWriter w(dir_.string());

@@ -77,7 +77,9 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   // The overlapped flow: training may still run when the host's calls return (until a fence).
   bool overlapped() const { return accelerator_.overlapped(); }
   int64_t training_iterations() const { return accelerator_.training_iterations(); }
-  const IterationTime& last_iteration() const { return accelerator_.last_iteration(); }
+  // Each completed iteration's record, kept once keep_records(true) (accelerator.h).
+  void keep_records(bool keep) { accelerator_.keep_records(keep); }
+  std::vector<StepRecord> take_records() { return accelerator_.take_records(); }
   nlohmann::json report() const { return accelerator_.report(); }
   nlohmann::json resources() const { return accelerator_.resources(); }
   nlohmann::json save() const { return accelerator_.save(); }

@@ -6,6 +6,7 @@
 // to closed forms.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
@@ -116,6 +117,54 @@ TEST(PlainEngine, RefusesATraceItCannotKeep) {
       << out;
   testing_support::capture("estimate --timing-only --engine fast", &code);
   EXPECT_EQ(code, 2);
+}
+
+// FIPS and power are the steady state's (docs/accelerator.md, FIPS): whole policy periods after
+// the pipeline's fill, without the final drain. Any -n from policy_delay + 1 up gives the same
+// figures, in both flows and at a policy delay of 3; below it, the report says it is not steady.
+TEST(Estimate, FipsAndPowerAreTheSteadyStateForAnyIterationCount) {
+  struct Case {
+    std::string set;
+    int period;
+  };
+  for (const Case& c : {Case{"hw.flow=overlapped", 2}, Case{"hw.flow=sequential", 2},
+                        Case{"hw.flow=overlapped td3.policy_delay=3", 3}}) {
+    const std::string args = "--engine plain --timing-only --env walker2d --set " + c.set;
+    const json shortest = estimate(args + " -n " + std::to_string(c.period + 1));
+    ASSERT_TRUE(shortest.contains("fips")) << c.set;
+    EXPECT_TRUE(shortest["fips_window"]["steady"].get<bool>()) << c.set;
+    EXPECT_EQ(shortest["fips_window"]["iterations"], c.period) << c.set;
+    EXPECT_EQ(shortest["fips_window"]["left_out"], 1) << c.set;
+    for (int n : {8, 100}) {
+      const json r = estimate(args + " -n " + std::to_string(n));
+      ASSERT_TRUE(r.contains("fips")) << c.set;
+      // The first iteration, and the period left incomplete by the end.
+      const int left_out = 1 + (n - 1) % c.period;
+      EXPECT_EQ(r["fips_window"]["left_out"], left_out) << c.set << " -n " << n;
+      EXPECT_EQ(r["fips_window"]["iterations"], n - left_out) << c.set << " -n " << n;
+      EXPECT_NEAR(r["fips"].get<double>(), shortest["fips"].get<double>(),
+                  1e-9 * shortest["fips"].get<double>())
+          << c.set << " -n " << n;
+      EXPECT_NEAR(r["power"]["total_w"].get<double>(), shortest["power"]["total_w"].get<double>(),
+                  1e-9)
+          << c.set << " -n " << n;
+      EXPECT_NEAR(r["seconds_per_iteration"].get<double>() * r["fips"].get<double>(), 1.0, 1e-12);
+    }
+    // -n policy_delay leaves less than a period after the first: FIPS is over every iteration.
+    const json two = estimate(args + " -n " + std::to_string(c.period));
+    EXPECT_FALSE(two["fips_window"]["steady"].get<bool>()) << c.set;
+    EXPECT_EQ(two["fips_window"]["iterations"], c.period) << c.set;
+  }
+  // The overlapped flow's fill and drain are real: counted in, they would move FIPS with -n.
+  const json two = estimate("--engine plain --timing-only --env walker2d -n 2");
+  const json many = estimate("--engine plain --timing-only --env walker2d -n 100");
+  EXPECT_GT(std::abs(two["fips"].get<double>() / many["fips"].get<double>() - 1), 1e-3);
+  int code = -1;
+  const std::string out = testing_support::output(
+      std::string(TD3SIM_BINARY) + " estimate --engine plain --timing-only -n 2 2>&1", &code);
+  EXPECT_EQ(code, 0);
+  EXPECT_NE(out.find("-n 2 holds no steady period"), std::string::npos) << out;
+  EXPECT_NE(out.find("give -n 3 or more"), std::string::npos) << out;
 }
 
 }  // namespace
