@@ -5,7 +5,7 @@ GPU stand-in) and TD3lite (BFP12-TS1), from sweep runs, over training episodes a
     /usr/bin/python3 tools/plot_fig6.py docs/results/b100k --table3 reports/table3.csv --out reports
     (python3-matplotlib: tools/setup.sh --report; table3.csv: `td3sim report --out reports`)
 
-Left: the evaluation return (mean over seeds, band: lowest to highest seed) against the training
+Left: the evaluation return (mean over seeds, band: its 95% confidence interval) against the training
 episodes completed (metrics.csv), each seed's curve interpolated onto a common episode grid up
 to the episodes every seed has reached. Right: the same mean against time, where a run's time at
 step s is s / FIPS (every step one full iteration, the random start steps included, alike for
@@ -23,7 +23,7 @@ import json
 import pathlib
 import sys
 
-from plotting import pyplot
+from plotting import mean_ci, pyplot
 
 CURVES = [("td3_ori", "fp32 TD3 (TD3-ori)"), ("bfp12_ts1", "TD3lite (BFP12-TS1)")]
 
@@ -111,12 +111,12 @@ def main():
         last = min(e[-1] for _, _, e in seeds)
         grid = [round(last * i / 200) for i in range(201)]
         per_point = [[interpolate(e, r, x) for _, r, e in seeds] for x in grid]
-        mean = [sum(v) / len(v) for v in per_point]
+        mean, low, high = zip(*[mean_ci(v) for v in per_point])
         count = f"{len(seeds)} seed" + ("s" if len(seeds) > 1 else "")
         line, = by_episode.plot(grid, mean, label=f"{label} ({count})")
         if len(seeds) > 1:
-            by_episode.fill_between(grid, [min(v) for v in per_point], [max(v) for v in per_point],
-                                    color=line.get_color(), alpha=0.2, linewidth=0)
+            by_episode.fill_between(grid, low, high, color=line.get_color(), alpha=0.2,
+                                    linewidth=0)
         # Over time: the evaluation steps every seed reached (after step 0: a log axis), at each
         # platform's FIPS.
         n = min(len(s) for s, _, _ in seeds)
@@ -132,11 +132,12 @@ def main():
             hours = [s / fips[key] / 3600 for s in steps]
             by_time.plot(hours, mean_by_step, label=f"{name}: {fips[key]:,.0f} FIPS",
                          linestyle="-" if key in ("td3lite", "this_cpu") else "--")
-    by_episode.set_title(f"{args.env}: return over training episodes (band: min to max seed)")
+    by_episode.set_title(f"{args.env}: return over training episodes (band: 95% CI of the mean)")
     by_episode.set_xlabel("training episodes")
     by_episode.set_ylabel("mean return of the evaluation episodes")
     by_time.set_title(f"{args.env}: return over time (mean over seeds)")
     by_time.set_xlabel("time (hours) = steps / FIPS")
+    by_time.set_ylabel("mean return of the evaluation episodes")
     by_time.set_xscale("log")
     for ax in (by_episode, by_time):
         ax.grid(alpha=0.3)

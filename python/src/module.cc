@@ -102,50 +102,12 @@ cli::ConfigOptions config_options(const std::optional<std::string>& config, cons
   return o;
 }
 
-// A scalar of the effective config's YAML as JSON: the writer quotes every text, so a plain
-// scalar is a boolean, null, an integer, a number or an enum's name.
-nlohmann::json scalar_json(const YAML::Node& node) {
-  const std::string& s = node.Scalar();
-  if (node.Tag() == "!") return s;  // quoted
-  if (s == "true") return true;
-  if (s == "false") return false;
-  if (s == "~" || s == "null") return nullptr;
-  int64_t i = 0;
-  if (auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), i);
-      ec == std::errc() && end == s.data() + s.size()) {
-    return i;
-  }
-  char* end = nullptr;
-  const double d = std::strtod(s.c_str(), &end);
-  if (!s.empty() && end == s.c_str() + s.size()) return d;
-  return s;
-}
-
-nlohmann::json yaml_json(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Map: {
-      nlohmann::json j = nlohmann::json::object();
-      for (const auto& kv : node) j[kv.first.Scalar()] = yaml_json(kv.second);
-      return j;
-    }
-    case YAML::NodeType::Sequence: {
-      nlohmann::json j = nlohmann::json::array();
-      for (const YAML::Node& item : node) j.push_back(yaml_json(item));
-      return j;
-    }
-    case YAML::NodeType::Scalar:
-      return scalar_json(node);
-    default:
-      return nullptr;
-  }
-}
-
 // The effective config as JSON text, key for key what `td3sim config` prints.
 std::string config_json(const std::optional<std::string>& config, const std::string& env,
                         const std::string& variant, const std::string& hw,
                         const std::vector<std::string>& sets) {
   const Config c = config_options(config, env, variant, hw, sets).load();
-  return yaml_json(YAML::Load(to_yaml(c))).dump();
+  return to_json(c).dump();
 }
 
 // ---- estimate -------------------------------------------------------------------------------

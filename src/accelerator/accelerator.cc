@@ -144,9 +144,32 @@ std::vector<modules::Counts> Accelerator::counts_now() const {
   return now;
 }
 
+Accelerator::Pending& Accelerator::pending(int64_t step) {
+  if (pending_.empty() || step < pending_.front().record.step ||
+      step > pending_.back().record.step) {
+    throw std::logic_error("accelerator: a command for a step not in flight");
+  }
+  return pending_[static_cast<size_t>(step - pending_.front().record.step)];
+}
+
 void Accelerator::command_begins(modules::Command c) {
-  open_.push_back({c, counts_now(), std::vector<modules::Counts>(accounted_.size()),
-                   controller_->stage_cycles(), {}});
+  // Whose step: a decision opens the next one; a store is the last decision's step; a training
+  // iteration the last store's.
+  int64_t step = stored_step_;
+  if (c == modules::Command::decide) {
+    Pending p;
+    p.record.step = step = next_step_++;
+    p.counts.assign(accounted_.size(), modules::Counts{});
+    pending_.push_back(std::move(p));
+  } else if (c == modules::Command::store) {
+    step = stored_step_ = next_step_ - 1;
+  }
+  open_.push_back({c,
+                   step,
+                   counts_now(),
+                   std::vector<modules::Counts>(accounted_.size()),
+                   controller_->stage_cycles(),
+                   {}});
 }
 
 void Accelerator::command_ends(modules::Command c) {
@@ -169,22 +192,7 @@ void Accelerator::command_ends(modules::Command c) {
     }
     for (int s = 0; s < td3::kStageCount; ++s) outer.inner_stages[s] += stages[s];
   }
-  // Whose step: a decision opens the next one; a store is the last decision's step; a training
-  // iteration the last store's.
-  if (c == modules::Command::decide) {
-    Pending p;
-    p.record.step = next_step_++;
-    p.counts.assign(accounted_.size(), modules::Counts{});
-    pending_.push_back(std::move(p));
-  }
-  const int64_t step = c == modules::Command::decide  ? next_step_ - 1
-                       : c == modules::Command::store ? next_step_ - 1
-                                                      : stored_step_;
-  if (c == modules::Command::store) stored_step_ = step;
-  if (pending_.empty() || step < pending_.front().record.step) {
-    throw std::logic_error("accelerator: a command for a step already committed");
-  }
-  Pending& p = pending_[static_cast<size_t>(step - pending_.front().record.step)];
+  Pending& p = pending(o.step);
   for (size_t u = 0; u < counts.size(); ++u) {
     for (int k = 0; k < modules::kCounterCount; ++k) p.counts[u][k] += counts[u][k];
   }
@@ -192,6 +200,30 @@ void Accelerator::command_ends(modules::Command c) {
   if (c == modules::Command::store) p.stored = true;
   if (c == modules::Command::train) p.train_done = true;
   commit_completed();
+}
+
+void Accelerator::gemm_timed(const modules::GemmTiming& t) {
+  if (open_.empty()) throw std::logic_error("accelerator: a GEMM outside a command");
+  pending(open_.back().step).gemms.push_back(t);
+}
+
+void Accelerator::add_gemm(const modules::GemmTiming& t, uint64_t count, uint64_t cycles,
+                           int64_t bytes,
+                           const std::array<uint64_t, modules::kUnitCount>& unit_cycles,
+                           const std::array<uint64_t, modules::kUnitCount>& bound) {
+  const td3::GemmOp& g = t.op;
+  const std::array<int64_t, 7> key = {
+      t.stage, static_cast<int64_t>(g.kind), static_cast<int64_t>(g.net), g.m, g.k, g.n, g.head};
+  auto [it, added] = gemm_index_.emplace(key, gemm_rows_.size());
+  if (added) gemm_rows_.push_back({t, 0, 0, 0, {}, {}});
+  GemmRow& row = gemm_rows_[it->second];
+  row.count += count;
+  row.cycles += cycles;
+  row.bytes += bytes;
+  for (int u = 0; u < modules::kUnitCount; ++u) {
+    row.unit_cycles[u] += unit_cycles[u];
+    row.bound[u] += bound[u];
+  }
 }
 
 uint64_t Accelerator::host_step(double measured_seconds) {
@@ -207,8 +239,8 @@ void Accelerator::end_iteration(bool trained, uint64_t now_ps) {
   last_trained_ = trained;
   ++all_iterations_;
   // The host's side of the oldest iteration it has not ended yet.
-  auto it = std::find_if(pending_.begin(), pending_.end(),
-                         [](const Pending& p) { return !p.host_done; });
+  auto it =
+      std::find_if(pending_.begin(), pending_.end(), [](const Pending& p) { return !p.host_done; });
   if (it == pending_.end()) throw std::logic_error("accelerator: an iteration without a decision");
   it->host_done = true;
   it->trained = trained;
@@ -216,7 +248,8 @@ void Accelerator::end_iteration(bool trained, uint64_t now_ps) {
   it->record.time.pcie_ps = last_.pcie_ps;
   it->record.time.elapsed_ps = last_.elapsed_ps;
   const std::vector<modules::Counts> link = link_actions_since_mark();
-  for (int k = 0; k < modules::kCounterCount; ++k) it->counts[link_index_][k] += link[link_index_][k];
+  for (int k = 0; k < modules::kCounterCount; ++k)
+    it->counts[link_index_][k] += link[link_index_][k];
   commit_completed();
 }
 
@@ -224,17 +257,27 @@ void Accelerator::commit_completed() {
   while (!pending_.empty()) {
     const Pending& p = pending_.front();
     if (!p.host_done || !p.stored || (p.trained && !p.train_done)) return;
-    commit(p.record, p.trained, p.counts);
+    commit(p.record, p.trained, p.counts, p.gemms);
     pending_.pop_front();
   }
 }
 
 void Accelerator::commit(StepRecord record, bool trained,
-                         const std::vector<modules::Counts>& counts) {
+                         const std::vector<modules::Counts>& counts,
+                         const std::vector<modules::GemmTiming>& gemms) {
   all_total_ += record.time;
   if (trained) {
     training_.add(record.time, counts);
     record.training_index = ++training_.iterations;
+    for (const modules::GemmTiming& g : gemms) {
+      std::array<uint64_t, modules::kUnitCount> bound{};
+      const int b = modules::index(g.bound());
+      bound[b] = 1;
+      add_gemm(g, 1, g.cycles, g.bytes, g.unit_cycles, bound);
+      for (int u = 0; u < modules::kUnitCount; ++u) {
+        if (g.unit_cycles[u] > 0) waits_[u][b] += g.cycles - g.unit_cycles[u];
+      }
+    }
     if (refilling_) {
       refilling_ = false;
     } else {
@@ -315,6 +358,20 @@ json Accelerator::save() const {
   j["steady"] = save_window(steady_);
   j["period"] = save_window(period_);
   j["refilling"] = refilling_;
+  json gemms = json::array();
+  for (const GemmRow& row : gemm_rows_) {
+    const td3::GemmOp& g = row.first.op;
+    gemms.push_back({{"key",
+                      {row.first.stage, static_cast<int>(g.kind), static_cast<int>(g.net), g.m, g.k,
+                       g.n, g.head}},
+                     {"count", row.count},
+                     {"cycles", row.cycles},
+                     {"bytes", row.bytes},
+                     {"unit_cycles", row.unit_cycles},
+                     {"bound", row.bound}});
+  }
+  j["gemms"] = gemms;
+  j["waits"] = waits_;
   for (size_t u = 0; u < accounted_.size(); ++u) {
     const modules::UnitStats& stats = accounted_[u].unit->stats();
     j["units"][accounted_[u].name] = {{"busy", stats.busy_cycles()}, {"actions", stats.actions()}};
@@ -348,6 +405,28 @@ void Accelerator::restore(const json& j, uint64_t now_ps) {
   steady_ = restore_window(j.value("steady", json::object()));
   period_ = restore_window(j.value("period", json::object()));
   refilling_ = j.value("refilling", true);
+  // Checkpoints from before the GEMM table: it starts at the resume. A row's formats are the
+  // run's (the config's numerics for its kind).
+  gemm_rows_.clear();
+  gemm_index_.clear();
+  for (const json& row : j.value("gemms", json::array())) {
+    const std::array<int64_t, 7> key = row.at("key");
+    modules::GemmTiming t;
+    t.stage = static_cast<int>(key[0]);
+    t.op.kind = static_cast<td3::GemmKind>(key[1]);
+    t.op.net = static_cast<td3::Net>(key[2]);
+    t.op.m = key[3];
+    t.op.k = key[4];
+    t.op.n = key[5];
+    t.op.head = static_cast<int>(key[6]);
+    const numerics::GemmFormats f = config_.td3.numerics.gemm_formats();
+    t.op.format = t.op.kind == td3::GemmKind::forward    ? f.forward
+                  : t.op.kind == td3::GemmKind::backward ? f.backward
+                                                         : f.gradient;
+    add_gemm(t, row.at("count"), row.at("cycles"), row.at("bytes"), row.at("unit_cycles"),
+             row.at("bound"));
+  }
+  waits_ = j.value("waits", decltype(waits_){});
   for (size_t u = 0; u < accounted_.size(); ++u) {
     const bool controller = accounted_[u].unit == controller_;
     if (controller && !j.at("units").contains(accounted_[u].name)) {

@@ -5,16 +5,19 @@
 //  - the SystemC top (top/td3lite_top.h) reaches the models through TLM sockets and shells;
 //  - the plain engine (engine.h) calls them directly and keeps the host's time itself.
 // The driver tells the accelerator where each full iteration ends (end_iteration) and where a
-// fence completes, in its own time (picoseconds since the start); the accelerator splits each
-// iteration's time into busy time by phase (host, PCIe and the controller's stages) and counts
-// each unit's actions in the training iterations and in their steady state (the window of FIPS
-// and power: whole policy periods, each iteration after a drained pipeline left out). Its report is
-// summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, buffers, HBM,
-// resources and power, all built from one list of accounted parts found by name.
+// fence completes, in its own time (picoseconds since the start); the controller tells it where
+// each command begins and ends (modules::CommandObserver). Each full iteration's record joins
+// its host side (host and PCIe time, the elapsed time on the host's side) with the stage cycles
+// and unit actions of its own commands, wherever they ran; complete records are committed in
+// order into the training totals and into the steady window of FIPS and power (whole policy
+// periods, each iteration after a drained pipeline left out). Its report is summary.json's
+// accelerator part: FIPS, time by phase and by unit, utilisation, buffers, HBM, resources and
+// power, all built from one list of accounted parts found by name.
 
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -89,11 +92,12 @@ class Accelerator : private modules::CommandObserver {
 
   // The host's side, in the driver's time. A MuJoCo step that took `measured_seconds` here: its
   // modelled picoseconds (hw.host.step_time: env.host_step_us, or the measured time), counted.
-  // The end of a full iteration (`trained`: it trained; its time and actions count for the
-  // training totals, and for FIPS and power once it completes a policy period of the steady
-  // state); a fence completed (its time joins the last iteration's totals; the period in
-  // progress is dropped, and so is the iteration after it, which refills the pipeline); the
-  // driver's end (the report's kernel_seconds).
+  // The host's end of a full iteration (`trained`: it trained; once its commands are done too,
+  // its time and actions count for the training totals, and for FIPS and power when it completes
+  // a policy period of the steady state); a fence completed (the controller is idle; its time
+  // joins the last iteration's totals; in the overlapped flow the period in progress is dropped,
+  // and so is the iteration after it, which refills the pipeline); the driver's end (the
+  // report's kernel_seconds).
   uint64_t host_step(double measured_seconds);
   void end_iteration(bool trained, uint64_t now_ps);
   void fence(uint64_t now_ps);
@@ -155,7 +159,8 @@ class Accelerator : private modules::CommandObserver {
   void command_ends(modules::Command c) override;
   // Commits the iterations at the front whose every part is done, in order.
   void commit_completed();
-  void commit(StepRecord record, bool trained, const std::vector<modules::Counts>& counts);
+  void commit(StepRecord record, bool trained, const std::vector<modules::Counts>& counts,
+              const std::vector<modules::GemmTiming>& gemms);
   void reset_period();
   nlohmann::json save_window(const Window& w) const;
   Window restore_window(const nlohmann::json& j) const;
@@ -188,11 +193,14 @@ class Accelerator : private modules::CommandObserver {
   struct Pending {
     StepRecord record;
     std::vector<modules::Counts> counts;
+    std::vector<modules::GemmTiming> gemms;
     bool host_done = false, trained = false, stored = false, train_done = false;
   };
   std::deque<Pending> pending_;
+  Pending& pending(int64_t step);
   struct Open {
     modules::Command command;
+    int64_t step;
     std::vector<modules::Counts> at, inner;
     std::array<uint64_t, td3::kStageCount> stages_at{}, inner_stages{};
   };
@@ -205,6 +213,24 @@ class Accelerator : private modules::CommandObserver {
   // period in progress; whether the next training iteration refills a drained pipeline.
   Window training_, steady_, period_;
   bool refilling_ = true;
+
+  // The training iterations' GEMMs, one row per distinct GEMM (stage, net, kind, shape, head) in
+  // the order first seen, and the cycles each unit waited in them for the bounding unit.
+  struct GemmRow {
+    modules::GemmTiming first;  // its op and stage
+    uint64_t count = 0, cycles = 0;
+    int64_t bytes = 0;
+    std::array<uint64_t, modules::kUnitCount> unit_cycles{}, bound{};
+  };
+  std::vector<GemmRow> gemm_rows_;
+  std::map<std::array<int64_t, 7>, size_t> gemm_index_;
+  std::array<std::array<uint64_t, modules::kUnitCount>, modules::kUnitCount> waits_{};
+  void gemm_timed(const modules::GemmTiming& t) override;
+  void add_gemm(const modules::GemmTiming& t, uint64_t count, uint64_t cycles, int64_t bytes,
+                const std::array<uint64_t, modules::kUnitCount>& unit_cycles,
+                const std::array<uint64_t, modules::kUnitCount>& bound);
+  nlohmann::json gemm_report() const;
+  nlohmann::json wait_report() const;
 };
 
 }  // namespace td3sim

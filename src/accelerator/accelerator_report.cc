@@ -66,8 +66,7 @@ json Accelerator::report() const {
     total += cycles / n;
   }
   for (int s = 0; s < td3::kStageCount; ++s) {
-    stages[td3::stage_name(td3::Stage(s))] =
-        static_cast<double>(totals.stage_cycles[s]) / n;
+    stages[td3::stage_name(td3::Stage(s))] = static_cast<double>(totals.stage_cycles[s]) / n;
   }
   r["cycles_per_iteration"] = {{"total", total}, {"by_phase", phases}, {"by_stage", stages}};
   json seconds;
@@ -122,7 +121,68 @@ json Accelerator::report() const {
   r["hbm"] = {{"storage_bytes", hbm.storage_bytes()}, {"occupancy_bytes", hbm.occupancy_bytes()}};
   r["resources"] = resources();
   r["power"] = power();
+  r["gemms"] = gemm_report();
+  r["waits"] = wait_report();
   return r;
+}
+
+json Accelerator::gemm_report() const {
+  const double n = static_cast<double>(std::max<int64_t>(training_.iterations, 1));
+  const double pe =
+      static_cast<double>(unit<modules::SystolicArray>(Unit::systolic_array).pe_count());
+  json rows = json::array();
+  for (const GemmRow& row : gemm_rows_) {
+    const td3::GemmOp& g = row.first.op;
+    const double macs = static_cast<double>(g.m * g.k * g.n) * static_cast<double>(row.count);
+    json units;
+    for (int u = 0; u < modules::kUnitCount; ++u) {
+      if (row.unit_cycles[u] > 0) {
+        units[modules::unit_name(Unit(u))] = static_cast<double>(row.unit_cycles[u]) / n;
+      }
+    }
+    int bound = 0;  // the unit that bound it most often
+    for (int u = 1; u < modules::kUnitCount; ++u) {
+      if (row.bound[u] > row.bound[bound]) bound = u;
+    }
+    const char* kind = g.kind == td3::GemmKind::forward    ? "forward"
+                       : g.kind == td3::GemmKind::backward ? "backward"
+                                                           : "gradient";
+    rows.push_back(
+        {{"stage", row.first.stage >= 0 ? td3::stage_name(td3::Stage(row.first.stage)) : ""},
+         {"net", td3::net_name(g.net)},
+         {"kind", kind},
+         {"head", g.head},
+         {"m", g.m},
+         {"k", g.k},
+         {"n", g.n},
+         {"format_a", numerics::to_string(g.format.left)},
+         {"format_b", numerics::to_string(g.format.right)},
+         {"per_iteration", static_cast<double>(row.count) / n},
+         {"cycles_per_iteration", static_cast<double>(row.cycles) / n},
+         {"cycles_each", row.count ? static_cast<double>(row.cycles) / row.count : 0.0},
+         {"utilisation", row.cycles ? macs / (pe * static_cast<double>(row.cycles)) : 0.0},
+         {"bytes_per_iteration", static_cast<double>(row.bytes) / n},
+         {"unit_cycles_per_iteration", units},
+         {"bound", modules::unit_name(Unit(bound))}});
+  }
+  return rows;
+}
+
+json Accelerator::wait_report() const {
+  const double n = static_cast<double>(std::max<int64_t>(training_.iterations, 1));
+  json waits = json::object();
+  for (int u = 0; u < modules::kUnitCount; ++u) {
+    double total = 0;
+    json on = json::object();
+    for (int b = 0; b < modules::kUnitCount; ++b) {
+      if (waits_[u][b] == 0) continue;
+      on[modules::unit_name(Unit(b))] = static_cast<double>(waits_[u][b]) / n;
+      total += static_cast<double>(waits_[u][b]) / n;
+    }
+    if (!on.empty())
+      waits[modules::unit_name(Unit(u))] = {{"cycles_per_iteration", total}, {"on", on}};
+  }
+  return waits;
 }
 
 numerics::NumberFormat Accelerator::pe_format() const {

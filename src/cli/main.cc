@@ -123,6 +123,9 @@ int run(int argc, char** argv) {
              "SystemC kernel (the same report, far faster; no trace)");
   estimate_options.add_key(*estimate_cmd, "--seed", "seed", "seed of every random stream");
   estimate_cmd->add_flag("--json", as_json, "print the whole report as JSON");
+  estimate_cmd->add_option("--stats", estimate_run.stats_dir,
+                           "also write stats.txt, stats.json and gemms.csv (and, with the SystemC "
+                           "engine, hierarchy.json) into DIR");
 
   CLI::App* gemm_cmd = app.add_subcommand(
       "gemm", "cycles and utilisation of one (M x K) * (K x N) GEMM on the array");

@@ -3,6 +3,8 @@
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -366,6 +368,52 @@ std::string find_env_config(const std::string& run_config, const std::string& na
     throw ConfigError(source + ": " + e.what());
   }
   return find_named_config(run_config, "envs", name, source);
+}
+
+namespace {
+
+// A scalar of the effective config's YAML as JSON: the writer quotes every text, so a plain
+// scalar is a boolean, null, an integer, a number or an enum's name.
+nlohmann::json scalar_json(const YAML::Node& node) {
+  const std::string& s = node.Scalar();
+  if (node.Tag() == "!") return s;  // quoted
+  if (s == "true") return true;
+  if (s == "false") return false;
+  if (s == "~" || s == "null") return nullptr;
+  int64_t i = 0;
+  if (auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), i);
+      ec == std::errc() && end == s.data() + s.size()) {
+    return i;
+  }
+  char* end = nullptr;
+  const double d = std::strtod(s.c_str(), &end);
+  if (!s.empty() && end == s.c_str() + s.size()) return d;
+  return s;
+}
+
+nlohmann::json yaml_json(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Map: {
+      nlohmann::json j = nlohmann::json::object();
+      for (const auto& kv : node) j[kv.first.Scalar()] = yaml_json(kv.second);
+      return j;
+    }
+    case YAML::NodeType::Sequence: {
+      nlohmann::json j = nlohmann::json::array();
+      for (const YAML::Node& item : node) j.push_back(yaml_json(item));
+      return j;
+    }
+    case YAML::NodeType::Scalar:
+      return scalar_json(node);
+    default:
+      return nullptr;
+  }
+}
+
+}  // namespace
+
+nlohmann::json to_json(const Config& config) {
+  return yaml_json(YAML::Load(to_yaml(config)));
 }
 
 std::string to_yaml(const Config& config) {

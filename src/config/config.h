@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -203,6 +204,8 @@ class KeyFile {
 // The effective, fully resolved config as YAML (written into every run directory); loading
 // it again gives the same Config.
 std::string to_yaml(const Config& config);
+// The same as JSON, key for key (`td3sim config`; the Python module, hierarchy.json).
+nlohmann::json to_json(const Config& config);
 
 // The folder of the shipped configs (configs/), and its default run config.
 std::string default_config_dir();

@@ -41,6 +41,7 @@ class CommandObserver {
   virtual ~CommandObserver() = default;
   virtual void command_begins(Command c) = 0;
   virtual void command_ends(Command c) = 0;
+  virtual void gemm_timed(const GemmTiming& /*t*/) {}  // inside the innermost open command
 };
 
 class Sequencer : public Accounted, private Observer {
@@ -93,6 +94,9 @@ class Sequencer : public Accounted, private Observer {
   // Observer: the timeline's view, passed on to the driver's; the busy cycles are counted here.
   void op_begins(OpCode code, uint64_t offset) override {
     if (observer_) observer_->op_begins(code, offset);
+  }
+  void gemm_timed(const GemmTiming& t) override {
+    if (commands_) commands_->gemm_timed(t);
   }
   void advanced(uint64_t cycles, int stage) override {
     if (stage >= 0) stats_.busy(cycles);

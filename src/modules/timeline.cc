@@ -40,6 +40,14 @@ Timeline::Timeline(const Targets& units, Observer& observer, const td3::Optimize
       parallel_heads_(parallel_heads),
       weight_update_(weight_update) {}
 
+Unit GemmTiming::bound() const {
+  int most = 0;
+  for (int u = 1; u < kUnitCount; ++u) {
+    if (unit_cycles[u] > unit_cycles[most]) most = u;
+  }
+  return static_cast<Unit>(most);
+}
+
 void Timeline::advance(uint64_t cycles) {
   cycle_ += cycles;
   if (stage_ >= 0) stage_cycles_[stage_] += cycles;
@@ -165,26 +173,38 @@ void Timeline::gemm(const td3::GemmOp& g) {
   const int64_t a_bytes = traffic.a_words * kWord, b_bytes = g.k * g.n * kWord,
                 c_bytes = g.m * g.n * kWord, partial_bytes = traffic.partial_words * kWord;
   const Unit result = grad ? Unit::gradient_buffer : Unit::intermediate_buffer;
+  GemmTiming timing;
+  timing.op = g;
+  timing.stage = stage_;
+  timing.unit_cycles[index(Unit::fp_bfp_converter)] = converting;
+  timing.unit_cycles[index(Unit::systolic_array)] = compute;
   uint64_t slowest = std::max(converting, compute);
   if (grad) {
     const uint64_t read = memory(Unit::intermediate_buffer, false, a_bytes + b_bytes, at);
     const uint64_t written = memory(result, true, c_bytes + partial_bytes, at, filling(c_bytes));
-    slowest =
-        std::max({slowest, read, written + memory(result, false, partial_bytes, at + written)});
+    const uint64_t gradient = written + memory(result, false, partial_bytes, at + written);
+    slowest = std::max({slowest, read, gradient});
+    timing.unit_cycles[index(Unit::intermediate_buffer)] = read;
+    timing.unit_cycles[index(Unit::gradient_buffer)] = gradient;
   } else {
     const uint64_t read = memory(Unit::intermediate_buffer, false, a_bytes, at);
     const uint64_t written = memory(Unit::intermediate_buffer, true, c_bytes + partial_bytes,
                                     at + read, filling(c_bytes));
     const uint64_t added =
         memory(Unit::intermediate_buffer, false, partial_bytes, at + read + written);
-    slowest = std::max(
-        {slowest, read + written + added, memory(Unit::weight_buffer, false, b_bytes, at)});
+    const uint64_t weights = memory(Unit::weight_buffer, false, b_bytes, at);
+    slowest = std::max({slowest, read + written + added, weights});
+    timing.unit_cycles[index(Unit::intermediate_buffer)] = read + written + added;
+    timing.unit_cycles[index(Unit::weight_buffer)] = weights;
     if (stage_ >= 0) {
       if (const auto dies = td3::results_die_after(static_cast<Stage>(stage_))) {
         dying_[static_cast<int>(*dies)] += c_bytes;
       }
     }
   }
+  timing.cycles = slowest;
+  timing.bytes = a_bytes + b_bytes + c_bytes + 2 * partial_bytes;  // the partials: out and back
+  observer_.gemm_timed(timing);
   if (beside) {
     head_cycles_[g.head] += slowest;
   } else {

@@ -38,12 +38,25 @@ enum OpCode : uint64_t { kNone, kForward, kBackward, kGradient, kLoss, kUpdate, 
 // The unit each Unit role sends to, by index(Unit).
 using Targets = std::array<Target*, kUnitCount>;
 
+// One GEMM as the timeline placed it: its cycles (the slowest of the units it streams through),
+// each unit's own cycles (0: no part in it) and the buffer bytes it moved. The units that finish
+// first wait for the slowest, the bounding unit: the per-GEMM report and the wait counters.
+struct GemmTiming {
+  td3::GemmOp op;
+  int stage = -1;
+  uint64_t cycles = 0;
+  std::array<uint64_t, kUnitCount> unit_cycles{};
+  int64_t bytes = 0;
+  Unit bound() const;  // the unit of the most cycles (the first such, in the unit table's order)
+};
+
 // What a driver sees of the schedule (a trace, the SystemC controller's local time): where each
 // op starts (`offset` cycles after the present), that the present moved on by `cycles` (in a
-// stage when stage >= 0), and where stages begin and end.
+// stage when stage >= 0), and where stages begin and end; and each GEMM's timing.
 class Observer {
  public:
   virtual ~Observer() = default;
+  virtual void gemm_timed(const GemmTiming& /*t*/) {}
   virtual void op_begins(OpCode /*code*/, uint64_t /*offset*/) {}
   virtual void advanced(uint64_t /*cycles*/, int /*stage*/) {}
   virtual void stage_begins(td3::Stage /*s*/) {}

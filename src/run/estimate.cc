@@ -4,13 +4,16 @@
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <memory>
 #include <vector>
 
 #include "accelerator/engine.h"
+#include "accelerator/stats.h"
 #include "env_bridge/host_loop.h"
+#include "io/files.h"
 #include "run/train.h"
 #include "run/trainer.h"
 #include "td3/agent.h"
@@ -90,7 +93,7 @@ json estimate(const Config& config, const EstimateOptions& options) {
     }
     port.fence();
   };
-  json r;
+  json r, hierarchy;
   if (plain) {
     Engine engine(c, *datapath);
     body(engine);
@@ -103,6 +106,7 @@ json estimate(const Config& config, const EstimateOptions& options) {
     Td3liteTop top("td3lite", c, *datapath, trace_path(c, "traces/estimate.vcd"));
     top.run([&] { body(top); });
     r = top.report();
+    hierarchy = top.hierarchy();
     if (!top.trace_files().empty()) r["trace_files"] = top.trace_files();
   }
   r["engine"] = options.engine;
@@ -111,7 +115,28 @@ json estimate(const Config& config, const EstimateOptions& options) {
     r["this_cpu"] = cpu_baseline(config, options.fill, options.cpu_iterations);
     r["speedup_over_this_cpu"] = r["fips"].get<double>() / r["this_cpu"]["fips"].get<double>();
   }
+  if (!options.stats_dir.empty()) {
+    json report = r;
+    report.erase("trace_files");
+    r["stats_files"] = write_stats(options.stats_dir, report, hierarchy);
+  }
   return r;
+}
+
+std::vector<std::string> write_stats(const std::string& dir, const json& report,
+                                     const json& hierarchy) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path d(dir);
+  std::vector<std::string> files = {(d / "stats.txt").string(), (d / "stats.json").string(),
+                                    (d / "gemms.csv").string()};
+  write_file_atomic(files[0], stats_text(report));
+  write_file_atomic(files[1], stats(report).dump(2) + "\n");
+  write_file_atomic(files[2], gemms_csv(report));
+  if (!hierarchy.is_null()) {
+    files.push_back((d / "hierarchy.json").string());
+    write_file_atomic(files.back(), hierarchy.dump(2) + "\n");
+  }
+  return files;
 }
 
 namespace {

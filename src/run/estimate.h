@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "config/config.h"
 
@@ -22,7 +23,16 @@ struct EstimateOptions {
   std::string engine = "systemc";
   // Set (by a signal handler): the estimate stops between two steps and throws EstimateStopped.
   const std::atomic<bool>* stop = nullptr;
+  // Not empty: the report's stats files go there too (write_stats); the report's `stats_files`
+  // lists them.
+  std::string stats_dir;
 };
+
+// stats.txt, stats.json and gemms.csv of an accelerator report (accelerator/stats.h), and
+// hierarchy.json when `hierarchy` is not null (the SystemC model's), into `dir` (made when
+// missing); returns the files written.
+std::vector<std::string> write_stats(const std::string& dir, const nlohmann::json& report,
+                                     const nlohmann::json& hierarchy);
 
 // An estimate stopped by EstimateOptions::stop; it has no result.
 class EstimateStopped : public std::runtime_error {

@@ -18,6 +18,8 @@
 #include "io/files.h"
 #include "io/run_dir.h"
 #include "run/trainer.h"
+
+#include "run/estimate.h"
 #include "td3/agent.h"
 #include "td3/program.h"
 #include "top/td3lite_top.h"
@@ -299,6 +301,8 @@ void Trainer::write_summary(double seconds, int64_t steps_done) {
   s["steps_per_second_this_session"] = seconds > 0 ? steps_done / seconds : 0.0;
   if (top_) s["accelerator"] = top_->report();
   write_file_atomic((dir_ / "summary.json").string(), s.dump(2) + "\n");
+  // gem5's view of the same report: stats.txt / stats.json, gemms.csv and hierarchy.json.
+  if (top_) write_stats(dir_.string(), s["accelerator"], top_->hierarchy());
 }
 
 namespace {

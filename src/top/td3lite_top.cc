@@ -52,12 +52,57 @@ Td3liteTop::Td3liteTop(sc_core::sc_module_name name, const Config& config, td3::
         std::make_unique<modules::UnitModule>(modules::unit_name(unit), accelerator_.unit(unit),
                                               clock_, tracer_.get(), trace_value(unit));
     controller_.units[u].bind(modules_[u]->socket);
+    bindings_.emplace_back(controller_.units[u].name(), modules_[u]->socket.name());
   }
   pcie_.socket.bind(controller_.host);
+  bindings_.emplace_back(pcie_.socket.name(), controller_.host.name());
   accelerator_.attach(controller_.sequencer());
 
   SC_HAS_PROCESS(Td3liteTop);
   SC_THREAD(host_thread);
+}
+
+namespace {
+
+nlohmann::json object_tree(const sc_core::sc_object& o, const nlohmann::json& parameters) {
+  nlohmann::json j = {{"name", o.basename()}, {"path", o.name()}, {"kind", o.kind()}};
+  if (parameters.contains(o.basename())) j["parameters"] = parameters[o.basename()];
+  nlohmann::json children = nlohmann::json::array();
+  for (const sc_core::sc_object* c : o.get_child_objects()) {
+    children.push_back(object_tree(*c, parameters));
+  }
+  if (!children.empty()) j["children"] = children;
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json Td3liteTop::hierarchy() const {
+  const nlohmann::json hw = to_json(config_)["hw"];
+  // Each module's effective parameters: its config section (units.h), and the top's own.
+  nlohmann::json parameters;
+#define TD3SIM_UNIT_SECTION(name, model, section) parameters[#name] = hw[#section];
+  TD3SIM_UNITS(TD3SIM_UNIT_SECTION)
+#undef TD3SIM_UNIT_SECTION
+  parameters["controller"] = {{"flow", hw["flow"]},
+                              {"weight_update", hw["weight_update"]},
+                              {"split", hw["array"]["split"]},
+                              {"resources",
+                               {{"controller_ff", hw["resources"]["controller_ff"]},
+                                {"controller_lut", hw["resources"]["controller_lut"]}}}};
+  parameters["pcie_bridge"] = hw["pcie"];
+  parameters[basename()] = {{"clock_mhz", accelerator_.clock().mhz()},
+                            {"requested_clock_mhz", hw["clock_mhz"]},
+                            {"device", hw["device"]},
+                            {"host", hw["host"]}};
+  nlohmann::json bindings = nlohmann::json::array();
+  for (const auto& [initiator, target] : bindings_) {
+    bindings.push_back({{"initiator", initiator}, {"target", target}});
+  }
+  return {{"kernel", sc_core::sc_version()},
+          {"time_resolution", sc_core::sc_get_time_resolution().to_string()},
+          {"top", object_tree(*this, parameters)},
+          {"bindings", bindings}};
 }
 
 void Td3liteTop::run(const std::function<void()>& body) {

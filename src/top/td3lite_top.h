@@ -81,6 +81,9 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   void keep_records(bool keep) { accelerator_.keep_records(keep); }
   std::vector<StepRecord> take_records() { return accelerator_.take_records(); }
   nlohmann::json report() const { return accelerator_.report(); }
+  // hierarchy.json: the elaborated module tree (each object's name, kind and children; each
+  // module's effective parameters, from the config), the socket bindings and the kernel.
+  nlohmann::json hierarchy() const;
   nlohmann::json resources() const { return accelerator_.resources(); }
   nlohmann::json save() const { return accelerator_.save(); }
   void restore(const nlohmann::json& j) { accelerator_.restore(j, host_now().value()); }
@@ -97,6 +100,7 @@ class Td3liteTop : public sc_core::sc_module, public env::AgentPort {
   std::unique_ptr<modules::Tracer> tracer_;
   std::vector<std::string> trace_files_;
   modules::Controller controller_;
+  std::vector<std::pair<std::string, std::string>> bindings_;  // initiator socket, target socket
   // The SystemC shell of each unit's model, by modules::Unit (units.h).
   std::array<std::unique_ptr<modules::UnitModule>, modules::kUnitCount> modules_;
   env::PcieBridge pcie_;

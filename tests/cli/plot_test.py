@@ -31,7 +31,23 @@ with tempfile.TemporaryDirectory() as tmp:
     for env in ("hopper", "ant"):
         png = (out / f"learning_{env}.png").read_bytes()
         assert png.startswith(b"\x89PNG") and len(png) > 5000, env
-        assert "<svg" in (out / f"learning_{env}.svg").read_text(), env
+        svg = (out / f"learning_{env}.svg").read_text()
+        assert "<svg" in svg, env
+        # Small multiples: a panel per variant, td3_ori first and grey behind the others, the
+        # band the 95% interval of the mean over seeds.
+        assert "td3_ori: 2 seeds" in svg and "bfp12_ts1: 2 seeds" in svg, env
+        assert "95% CI of the mean" in svg and "td3_ori (mean)" in svg, env
+    # The interval: seeds of returns 1 and 3 at one step give 2 ± t(0.975, 1)·sd/√2 = 2 ± 12.706.
+    sys.path.insert(0, str(pathlib.Path(script).parent))
+    import plot_learning
+    steps, mean, low, high = plot_learning.mean_interval([([0], [1.0]), ([0], [3.0])])
+    assert steps == [0] and mean == [2.0], (steps, mean)
+    assert abs(low[0] - (2 - 12.706)) < 1e-9 and abs(high[0] - (2 + 12.706)) < 1e-9, (low, high)
+    # Five seeds 0..4: sd √2.5, t(0.975, 4) = 2.776.
+    _, mean, low, high = plot_learning.mean_interval([([0], [float(v)]) for v in range(5)])
+    assert abs(high[0] - mean[0] - 2.776 * (2.5 ** 0.5) / 5 ** 0.5) < 1e-9
+    assert plot_learning.variant_order({"bfp12": 0, "td3_ori": 0, "bfp10": 0}, None) == \
+        ["td3_ori", "bfp10", "bfp12"]
     # --variants draws only those (a variant not among the runs draws nothing: exit 2), --name
     # names the files.
     r = subprocess.run([sys.executable, script, str(root / "runs"), "--out", str(out), "--name",

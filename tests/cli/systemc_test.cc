@@ -515,15 +515,189 @@ std::pair<json, json> tiny_runs_learning_alike(const std::string& name, const st
 TEST(SystemC, OverlappedFlowLearnsExactlyWhatTheSequentialFlowLearns) {
   const auto [a, b] = tiny_runs_learning_alike("flow", "--set hw.flow=overlapped");
   EXPECT_EQ(b["flow"], "overlapped");
-  // The same work in less time: every stage's cycles agree (the last random step's store falls
-  // into the training window when it is posted), the iteration is shorter.
+  // The same work in less time: every stage's cycles agree (each command's cycles count for the
+  // iteration that issued it), the iteration is shorter.
   for (const auto& [stage, cycles] : a["cycles_per_iteration"]["by_stage"].items()) {
-    const double c = cycles.get<double>();
-    EXPECT_NEAR(b["cycles_per_iteration"]["by_stage"][stage].get<double>(), c, 1e-3 * c) << stage;
+    EXPECT_EQ(b["cycles_per_iteration"]["by_stage"][stage], cycles) << stage;
   }
   EXPECT_GT(b["fips"].get<double>(), a["fips"].get<double>());
   EXPECT_LT(b["seconds_per_iteration"].get<double>(),
             b["busy_seconds_per_iteration"].get<double>());
+}
+
+// cycles.csv has one iteration per row in both flows: each row holds the cycles of its own
+// commands (its decision, store and training iteration), wherever the overlapped flow ran them,
+// so every stage column equals the sequential flow's row for row; the actor steps on every
+// second row (policy_delay 2), and the rows add up to the summary's training totals.
+TEST(SystemC, CyclesCsvHasOneIterationPerRowInBothFlows) {
+  const fs::path a = fresh("rows_sequential"), b = fresh("rows_overlapped");
+  int code = 0;
+  capture(tiny_run(a, "systemc"), &code);
+  ASSERT_EQ(code, 0);
+  capture(tiny_run(b, "systemc") + " --set hw.flow=overlapped", &code);
+  ASSERT_EQ(code, 0);
+  const Csv sequential = read_csv(a / "cycles.csv"), overlapped = read_csv(b / "cycles.csv");
+  ASSERT_EQ(sequential.rows.size(), 2100u);
+  ASSERT_EQ(overlapped.rows.size(), 2100u);
+  const json summary = json::parse(read(b / "summary.json"))["accelerator"];
+  std::vector<double> sums(11, 0.0);
+  for (size_t i = 0; i < overlapped.rows.size(); ++i) {
+    const std::vector<double>& s = sequential.rows[i];
+    const std::vector<double>& o = overlapped.rows[i];
+    ASSERT_EQ(o.size(), 11u);
+    EXPECT_EQ(o[0], 300.0 + static_cast<double>(i)) << "row " << i;  // the step
+    EXPECT_EQ(o[0], s[0]);
+    for (size_t c = 4; c < o.size(); ++c) EXPECT_EQ(o[c], s[c]) << "row " << i << " column " << c;
+    // target_sync runs in the iterations that step the actor: the 2nd, 4th, ... of training.
+    EXPECT_EQ(o[10] > 0, i % 2 == 1) << "row " << i;
+    for (size_t c = 2; c < o.size(); ++c) sums[c] += o[c];
+  }
+  // Every training iteration's commands are in the rows; the summary adds the fences' link time.
+  const char* phases[] = {"decision", "sample",        "forward",    "backward",
+                          "loss",     "weight_update", "target_sync"};
+  for (size_t c = 4; c < 11; ++c) {
+    const double per_iteration =
+        summary["cycles_per_iteration"]["by_phase"][phases[c - 4]].get<double>();
+    EXPECT_NEAR(sums[c] / 2100, per_iteration, 1e-9 * per_iteration) << phases[c - 4];
+  }
+  EXPECT_NEAR(sums[2] / 2100, summary["cycles_per_iteration"]["by_phase"]["host"].get<double>(),
+              1e-6);
+}
+
+// ---- gem5's view: stats.txt / stats.json, gemms.csv, hierarchy.json --------------------------
+
+// The value at a dotted path of `j` (names hold no dots).
+const json* at_path(const json& j, const std::string& path) {
+  const json* node = &j;
+  std::stringstream in(path);
+  for (std::string key; std::getline(in, key, '.');) {
+    if (!node->is_object() || !node->contains(key)) return nullptr;
+    node = &(*node)[key];
+  }
+  return node;
+}
+
+// Every number of the run's accelerator report is in stats.json and stats.txt with its value and
+// a description. The GEMM table's rows, recomputed by hand, give the array's MACs, each GEMM's
+// cycles (its slowest unit) and bounding unit, and every unit's wait counters.
+TEST(SystemC, StatsFilesHoldEveryCounterOfTheSummaryWithADescriptionAndTheGemmTable) {
+  const fs::path dir = fresh("stats");
+  int code = 0;
+  capture(tiny_run(dir, "systemc") + " --set hw.flow=overlapped", &code);
+  ASSERT_EQ(code, 0);
+  const json accelerator = json::parse(read(dir / "summary.json"))["accelerator"];
+  const json stats = json::parse(read(dir / "stats.json"));
+  ASSERT_GT(stats.size(), 150u);
+  for (const auto& [name, entry] : stats.items()) {
+    const json* value = at_path(accelerator, name);
+    ASSERT_NE(value, nullptr) << name;
+    if (value->is_boolean()) {
+      EXPECT_EQ(entry["value"], value->get<bool>() ? 1 : 0) << name;
+    } else {
+      EXPECT_EQ(entry["value"], *value) << name;
+    }
+    EXPECT_GT(entry["description"].get<std::string>().size(), 10u) << name;
+  }
+  for (const char* name : {"fips", "power.total_w", "units.systolic_array.actions.macs_bfp",
+                           "cycles_per_iteration.by_phase.backward"}) {
+    EXPECT_TRUE(stats.contains(name)) << name;
+  }
+  ASSERT_FALSE(accelerator["waits"].empty());
+  for (const auto& [unit, w] : accelerator["waits"].items()) {
+    EXPECT_TRUE(stats.contains("waits." + unit + ".cycles_per_iteration")) << unit;
+  }
+  // stats.txt: `name value # description`, the same names and values.
+  std::istringstream text(read(dir / "stats.txt"));
+  size_t lines = 0;
+  for (std::string line; std::getline(text, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream cells(line);
+    std::string name, value, hash;
+    cells >> name >> value >> hash;
+    ASSERT_EQ(hash, "#") << line;
+    ASSERT_TRUE(stats.contains(name)) << name;
+    EXPECT_NEAR(std::stod(value), stats[name]["value"].get<double>(),
+                1e-9 * std::abs(stats[name]["value"].get<double>()))
+        << name;
+    ++lines;
+  }
+  EXPECT_EQ(lines, stats.size());
+
+  // The GEMM table: each row's cycles are its slowest unit's, its bound that unit; the MACs add
+  // up to the array's; a unit's waits are the rows' cycles beyond its own.
+  const json& gemms = accelerator["gemms"];
+  ASSERT_GT(gemms.size(), 20u);
+  double macs = 0;
+  std::map<std::string, double> waits;
+  for (const json& g : gemms) {
+    const double per = g["per_iteration"];
+    macs += per * g["m"].get<double>() * g["k"].get<double>() * g["n"].get<double>();
+    double slowest = 0;
+    std::string bound;
+    for (const auto& [unit, cycles] : g["unit_cycles_per_iteration"].items()) {
+      if (cycles.get<double>() > slowest) slowest = cycles, bound = unit;
+    }
+    EXPECT_NEAR(slowest, g["cycles_per_iteration"].get<double>(), 1e-9 * slowest) << g.dump();
+    EXPECT_EQ(g["bound"], bound) << g.dump();
+    EXPECT_NEAR(g["cycles_each"].get<double>() * per, g["cycles_per_iteration"].get<double>(),
+                1e-9 * slowest);
+    for (const auto& [unit, cycles] : g["unit_cycles_per_iteration"].items()) {
+      waits[unit] += g["cycles_per_iteration"].get<double>() - cycles.get<double>();
+    }
+  }
+  EXPECT_NEAR(macs, accelerator["array"]["macs_per_iteration"].get<double>(), 1e-6 * macs);
+  for (const auto& [unit, cycles] : waits) {
+    const double reported = accelerator["waits"].contains(unit)
+                                ? accelerator["waits"][unit]["cycles_per_iteration"].get<double>()
+                                : 0.0;
+    EXPECT_NEAR(reported, cycles, 1e-6 * (1 + cycles)) << unit;
+  }
+  // gemms.csv: a header and one line per row.
+  std::istringstream csv(read(dir / "gemms.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("stage,net,kind,head,m,k,n,format_a,format_b,per_iteration", 0), 0u);
+  size_t rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, gemms.size());
+}
+
+// hierarchy.json: the elaborated tree, every unit a module with its config section, and the
+// bindings between sockets the tree has.
+TEST(SystemC, HierarchyJsonIsTheElaboratedTreeWithParametersAndBindings) {
+  const fs::path dir = fresh("hierarchy");
+  int code = 0;
+  capture(tiny_run(dir, "systemc") + std::string(kTinyHardware), &code);
+  ASSERT_EQ(code, 0);
+  const json h = json::parse(read(dir / "hierarchy.json"));
+  EXPECT_NE(h["kernel"].get<std::string>().find("SystemC"), std::string::npos);
+  std::map<std::string, json> nodes;  // by path
+  std::vector<const json*> todo = {&h["top"]};
+  while (!todo.empty()) {
+    const json* n = todo.back();
+    todo.pop_back();
+    nodes[n->at("path").get<std::string>()] = *n;
+    if (n->contains("children")) {
+      for (const json& c : n->at("children")) todo.push_back(&c);
+    }
+  }
+  const json units = json::parse(read(dir / "summary.json"))["accelerator"]["units"];
+  for (const auto& [unit, _] : units.items()) {
+    const std::string path = "td3lite." + unit;
+    ASSERT_TRUE(nodes.count(path)) << path;
+    EXPECT_EQ(nodes[path]["kind"], "sc_module") << path;
+    EXPECT_TRUE(nodes[path].contains("parameters")) << path;
+  }
+  EXPECT_EQ(nodes["td3lite.systolic_array"]["parameters"]["rows"], 4);
+  EXPECT_EQ(nodes["td3lite.systolic_array"]["parameters"]["cols"], 4);
+  EXPECT_EQ(nodes["td3lite.weight_buffer"]["parameters"]["ports"], 65536);
+  EXPECT_EQ(nodes["td3lite.controller"]["parameters"]["flow"], "sequential");
+  ASSERT_EQ(h["bindings"].size(), 10u);  // the nine units and the host link
+  for (const json& b : h["bindings"]) {
+    EXPECT_TRUE(nodes.count(b["initiator"])) << b.dump();
+    EXPECT_TRUE(nodes.count(b["target"])) << b.dump();
+    EXPECT_NE(nodes[b["target"]]["kind"].get<std::string>().find("socket"), std::string::npos);
+  }
 }
 
 // hw.weight_update=layerwise: the WUU steps each layer once BP is done with it, beside the rest
@@ -729,7 +903,9 @@ TEST(SystemC, WritesAVcdOfTheChosenWindowWithItsSaveFileAndTraceEvents) {
       EXPECT_TRUE(v.ids.count(name)) << line;
       ++shown;
     }
-    if (line.rfind("[timestart] ", 0) == 0) EXPECT_EQ(std::stoll(line.substr(12)), first);
+    if (line.rfind("[timestart] ", 0) == 0) {
+      EXPECT_EQ(std::stoll(line.substr(12)), first);
+    }
   }
   EXPECT_EQ(shown, static_cast<int>(v.ids.size()));
   EXPECT_EQ(read(stem + ".stage.txt").rfind("0 none\n1 decision\n2 store\n", 0), 0u);

@@ -345,7 +345,9 @@ TEST(TracerTestbench, ReplaysPostedChangesAtTheirTimesIntoAVcdAndWritesItsCompan
   const nlohmann::json events = nlohmann::json::parse(read(stem + ".json"))["traceEvents"];
   int slices = 0;
   for (const nlohmann::json& e : events) {
-    if (e["ph"] == "M" && e["name"] == "thread_name") EXPECT_EQ(e["args"]["name"], "array");
+    if (e["ph"] == "M" && e["name"] == "thread_name") {
+      EXPECT_EQ(e["args"]["name"], "array");
+    }
     if (e["ph"] != "X") continue;
     ++slices;
     EXPECT_EQ(e["name"], "gemm");

@@ -24,5 +24,5 @@ weight_buffer:
 energy:
   static_w: 20.4175
 timing:
-  level_ns: 1.71146
+  level_ns: 1.73037
   congestion: 6.875
