@@ -10,8 +10,9 @@
 //
 // Run directory: config.yaml, metrics.csv (one row per episode), eval.csv (one row per
 // evaluation), summary.json, checkpoint/ (manifest.json + .npy files); with --model systemc
-// also cycles.csv (the time of every cycles_every-th training iteration by phase) and the
-// accelerator's report in summary.json. metrics.csv and eval.csv
+// also cycles.csv (every cycles_every-th training iteration's own time by phase), the
+// accelerator's report in summary.json, and the same report as stats.txt / stats.json,
+// gemms.csv and hierarchy.json (accelerator/stats.h). metrics.csv and eval.csv
 // hold no wall-clock values, so equal runs give equal files.
 
 #include <atomic>
