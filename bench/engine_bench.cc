@@ -45,10 +45,10 @@ void BM_PlainEngineEstimate(benchmark::State& state) {
   state.counters["designs/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-// fill 256 (the batch) and 20 training iterations (bench/timing_only.sh's), and the DSE's
-// shortest exact window: 2 iterations (one of each kind at policy_delay 2) after a fill of 256.
+// fill 256 (the batch) and 20 training iterations (bench/timing_only.sh's), and the shortest
+// steady window: 3 iterations (the pipeline's fill, then one period at policy_delay 2).
 BENCHMARK(BM_PlainEngineEstimate)
-    ->ArgsProduct({{0, 1, 2, 3, 4}, {256}, {20, 2}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {256}, {20, 3}})
     ->ArgNames({"design", "fill", "iterations"})
     ->MeasureProcessCPUTime()
     ->Unit(benchmark::kMicrosecond);

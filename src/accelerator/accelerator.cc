@@ -91,6 +91,9 @@ void Accelerator::attach(modules::Sequencer& controller) {
   controller_ = &controller;
   accounted_.push_back({"controller", &controller});
   link_index_ = accounted_index("pcie_bridge");
+  for (size_t u = 0; u < accounted_.size(); ++u) {  // the link counts on the host's side
+    live_counts_.push_back(u == link_index_ ? nullptr : &accounted_[u].unit->stats().counts());
+  }
   counts_at_mark_.assign(accounted_.size(), modules::Counts{});
   reset_period();
   training_.counts = steady_.counts = period_.counts;
@@ -126,22 +129,20 @@ IterationTime Accelerator::since_mark(uint64_t now_ps) {
   return t;
 }
 
-std::vector<modules::Counts> Accelerator::link_actions_since_mark() {
-  std::vector<modules::Counts> since(accounted_.size());
+modules::Counts Accelerator::link_actions_since_mark() {
+  modules::Counts since{};
   const modules::Counts& now = pcie_.stats().counts();
   for (int c = 0; c < modules::kCounterCount; ++c) {
-    since[link_index_][c] = now[c] - counts_at_mark_[link_index_][c];
+    since[c] = now[c] - counts_at_mark_[link_index_][c];
   }
   counts_at_mark_[link_index_] = now;
   return since;
 }
 
-std::vector<modules::Counts> Accelerator::counts_now() const {
-  std::vector<modules::Counts> now(accounted_.size());
-  for (size_t u = 0; u < accounted_.size(); ++u) {
-    if (u != link_index_) now[u] = accounted_[u].unit->stats().counts();
+void Accelerator::counts_now(std::vector<modules::Counts>& now) const {
+  for (size_t u = 0; u < live_counts_.size(); ++u) {
+    now[u] = live_counts_[u] ? *live_counts_[u] : modules::Counts{};
   }
-  return now;
 }
 
 Accelerator::Pending& Accelerator::pending(int64_t step) {
@@ -152,49 +153,66 @@ Accelerator::Pending& Accelerator::pending(int64_t step) {
   return pending_[static_cast<size_t>(step - pending_.front().record.step)];
 }
 
+// Commands come several to an iteration, and thousands of iterations to a DSE design: their
+// records reuse the memory of those before (spare_, open_ beyond open_depth_).
 void Accelerator::command_begins(modules::Command c) {
   // Whose step: a decision opens the next one; a store is the last decision's step; a training
   // iteration the last store's.
   int64_t step = stored_step_;
   if (c == modules::Command::decide) {
     Pending p;
+    if (!spare_.empty()) {
+      p = std::move(spare_.back());
+      spare_.pop_back();
+    }
+    p.record = StepRecord{};
     p.record.step = step = next_step_++;
     p.counts.assign(accounted_.size(), modules::Counts{});
+    p.gemms.clear();
+    p.host_done = p.trained = p.stored = p.train_done = false;
     pending_.push_back(std::move(p));
   } else if (c == modules::Command::store) {
     step = stored_step_ = next_step_ - 1;
   }
-  open_.push_back({c,
-                   step,
-                   counts_now(),
-                   std::vector<modules::Counts>(accounted_.size()),
-                   controller_->stage_cycles(),
-                   {}});
+  if (open_depth_ == open_.size()) {
+    open_.push_back({c,
+                     step,
+                     std::vector<modules::Counts>(accounted_.size()),
+                     std::vector<modules::Counts>(accounted_.size()),
+                     {},
+                     {}});
+  }
+  Open& o = open_[open_depth_++];
+  o.command = c;
+  o.step = step;
+  counts_now(o.at);
+  std::fill(o.inner.begin(), o.inner.end(), modules::Counts{});
+  o.stages_at = controller_->stage_cycles();
+  o.inner_stages = {};
 }
 
 void Accelerator::command_ends(modules::Command c) {
-  if (open_.empty() || open_.back().command != c) {
+  if (open_depth_ == 0 || open_[open_depth_ - 1].command != c) {
     throw std::logic_error("accelerator: a command ended that did not begin");
   }
-  const Open o = std::move(open_.back());
-  open_.pop_back();
-  // Its own work: the counters' change, less that of the commands inside it.
-  std::vector<modules::Counts> counts = counts_now();
-  std::array<uint64_t, td3::kStageCount> stages = controller_->stage_cycles();
-  for (size_t u = 0; u < counts.size(); ++u) {
-    for (int k = 0; k < modules::kCounterCount; ++k) counts[u][k] -= o.at[u][k] + o.inner[u][k];
-  }
-  for (int s = 0; s < td3::kStageCount; ++s) stages[s] -= o.stages_at[s] + o.inner_stages[s];
-  if (!open_.empty()) {
-    Open& outer = open_.back();
-    for (size_t u = 0; u < counts.size(); ++u) {
-      for (int k = 0; k < modules::kCounterCount; ++k) outer.inner[u][k] += counts[u][k];
-    }
-    for (int s = 0; s < td3::kStageCount; ++s) outer.inner_stages[s] += stages[s];
-  }
+  const Open& o = open_[--open_depth_];
+  Open* outer = open_depth_ > 0 ? &open_[open_depth_ - 1] : nullptr;
   Pending& p = pending(o.step);
-  for (size_t u = 0; u < counts.size(); ++u) {
-    for (int k = 0; k < modules::kCounterCount; ++k) p.counts[u][k] += counts[u][k];
+  // Its own work: the counters' change, less that of the commands inside it; it is also work
+  // done inside the command around it.
+  for (size_t u = 0; u < live_counts_.size(); ++u) {
+    if (!live_counts_[u]) continue;
+    const modules::Counts& now = *live_counts_[u];
+    for (int k = 0; k < modules::kCounterCount; ++k) {
+      const uint64_t own = now[k] - o.at[u][k] - o.inner[u][k];
+      p.counts[u][k] += own;
+      if (outer) outer->inner[u][k] += own;
+    }
+  }
+  std::array<uint64_t, td3::kStageCount> stages = controller_->stage_cycles();
+  for (int s = 0; s < td3::kStageCount; ++s) {
+    stages[s] -= o.stages_at[s] + o.inner_stages[s];
+    if (outer) outer->inner_stages[s] += stages[s];
   }
   for (int s = 0; s < td3::kStageCount; ++s) p.record.time.stage_cycles[s] += stages[s];
   if (c == modules::Command::store) p.stored = true;
@@ -203,8 +221,8 @@ void Accelerator::command_ends(modules::Command c) {
 }
 
 void Accelerator::gemm_timed(const modules::GemmTiming& t) {
-  if (open_.empty()) throw std::logic_error("accelerator: a GEMM outside a command");
-  pending(open_.back().step).gemms.push_back(t);
+  if (open_depth_ == 0) throw std::logic_error("accelerator: a GEMM outside a command");
+  pending(open_[open_depth_ - 1].step).gemms.push_back(t);
 }
 
 void Accelerator::add_gemm(const modules::GemmTiming& t, uint64_t count, uint64_t cycles,
@@ -247,9 +265,8 @@ void Accelerator::end_iteration(bool trained, uint64_t now_ps) {
   it->record.time.host_ps = last_.host_ps;
   it->record.time.pcie_ps = last_.pcie_ps;
   it->record.time.elapsed_ps = last_.elapsed_ps;
-  const std::vector<modules::Counts> link = link_actions_since_mark();
-  for (int k = 0; k < modules::kCounterCount; ++k)
-    it->counts[link_index_][k] += link[link_index_][k];
+  const modules::Counts link = link_actions_since_mark();
+  for (int k = 0; k < modules::kCounterCount; ++k) it->counts[link_index_][k] += link[k];
   commit_completed();
 }
 
@@ -258,7 +275,8 @@ void Accelerator::commit_completed() {
     const Pending& p = pending_.front();
     if (!p.host_done || !p.stored || (p.trained && !p.train_done)) return;
     commit(p.record, p.trained, p.counts, p.gemms);
-    pending_.pop_front();
+    spare_.push_back(std::move(pending_.front()));
+    pending_.erase(pending_.begin());
   }
 }
 
@@ -303,9 +321,12 @@ void Accelerator::fence(uint64_t now_ps) {
   commit_completed();
   if (!pending_.empty()) throw std::logic_error("accelerator: a fence with work in flight");
   const IterationTime t = since_mark(now_ps);
-  const std::vector<modules::Counts> link = link_actions_since_mark();
+  const modules::Counts link = link_actions_since_mark();
   all_total_ += t;
-  if (last_trained_) training_.add(t, link);
+  if (last_trained_) {
+    training_.time += t;
+    for (int k = 0; k < modules::kCounterCount; ++k) training_.counts[link_index_][k] += link[k];
+  }
   // A drain (the overlapped flow): the period it cut is not steady, and neither is the iteration
   // after it, which has no training to run beside. Sequentially nothing was in flight.
   if (overlapped()) {
@@ -443,7 +464,7 @@ void Accelerator::restore(const json& j, uint64_t now_ps) {
     training_.counts[u] = counts_of(counted.value(accounted_[u].name, Named{}));
   }
   pending_.clear();
-  open_.clear();
+  open_depth_ = 0;
   next_step_ = all_iterations_;
   stored_step_ = next_step_ - 1;
   since_mark(now_ps);  // the next iteration counts from the restored counters

@@ -16,7 +16,6 @@
 
 #include <array>
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -127,8 +126,11 @@ class Accelerator : private modules::CommandObserver {
   // The steady window, or, while it is empty, every training iteration's (steady() says which).
   const Window& fips_window() const { return steady() ? steady_ : training_; }
   bool steady() const { return steady_.iterations > 0; }
-  // summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, traffic.
-  nlohmann::json report() const;
+  // summary.json's accelerator part: FIPS, time by phase and by unit, utilisation, traffic, and
+  // (`gemms`) the GEMM table and the wait counters, which cost as much to build as the rest and
+  // which the DSE, reading none of them, leaves out.
+  enum class Gemms { included, left_out };
+  nlohmann::json report(Gemms gemms = Gemms::included) const;
   // FF, LUT, BRAM36 and DSP per module, the shell, the total and the device's capacity.
   nlohmann::json resources() const;
   // The design's timing closure at its requested clock (hw.clock_mhz), from its resources and its
@@ -152,9 +154,9 @@ class Accelerator : private modules::CommandObserver {
   std::vector<std::pair<std::string, modules::Resources>> resource_parts() const;
   // The host's side since the mark (host, PCIe, elapsed time; the link's actions); moves it.
   IterationTime since_mark(uint64_t now_ps);
-  std::vector<modules::Counts> link_actions_since_mark();
+  modules::Counts link_actions_since_mark();
   // Every part's counters now, and the controller's stage cycles.
-  std::vector<modules::Counts> counts_now() const;
+  void counts_now(std::vector<modules::Counts>& now) const;
   void command_begins(modules::Command c) override;
   void command_ends(modules::Command c) override;
   // Commits the iterations at the front whose every part is done, in order.
@@ -196,7 +198,7 @@ class Accelerator : private modules::CommandObserver {
     std::vector<modules::GemmTiming> gemms;
     bool host_done = false, trained = false, stored = false, train_done = false;
   };
-  std::deque<Pending> pending_;
+  std::vector<Pending> pending_, spare_;  // in flight, oldest first; reusable
   Pending& pending(int64_t step);
   struct Open {
     modules::Command command;
@@ -204,7 +206,9 @@ class Accelerator : private modules::CommandObserver {
     std::vector<modules::Counts> at, inner;
     std::array<uint64_t, td3::kStageCount> stages_at{}, inner_stages{};
   };
-  std::vector<Open> open_;
+  std::vector<Open> open_;  // the first open_depth_ are open, innermost last
+  size_t open_depth_ = 0;
+  std::vector<const modules::Counts*> live_counts_;  // each part's counters (null: the link)
   int64_t next_step_ = 0, stored_step_ = -1;
   bool keep_records_ = false;
   std::vector<StepRecord> records_;

@@ -19,7 +19,7 @@ double Accelerator::fips() const {
   return s > 0 ? static_cast<double>(w.iterations) / s : 0.0;
 }
 
-json Accelerator::report() const {
+json Accelerator::report(Gemms gemms) const {
   const double n = static_cast<double>(std::max<int64_t>(training_.iterations, 1));
   const IterationTime& totals = training_.time;
   json r;
@@ -121,8 +121,10 @@ json Accelerator::report() const {
   r["hbm"] = {{"storage_bytes", hbm.storage_bytes()}, {"occupancy_bytes", hbm.occupancy_bytes()}};
   r["resources"] = resources();
   r["power"] = power();
-  r["gemms"] = gemm_report();
-  r["waits"] = wait_report();
+  if (gemms == Gemms::included) {
+    r["gemms"] = gemm_report();
+    r["waits"] = wait_report();
+  }
   return r;
 }
 
@@ -147,23 +149,24 @@ json Accelerator::gemm_report() const {
     const char* kind = g.kind == td3::GemmKind::forward    ? "forward"
                        : g.kind == td3::GemmKind::backward ? "backward"
                                                            : "gradient";
-    rows.push_back(
-        {{"stage", row.first.stage >= 0 ? td3::stage_name(td3::Stage(row.first.stage)) : ""},
-         {"net", td3::net_name(g.net)},
-         {"kind", kind},
-         {"head", g.head},
-         {"m", g.m},
-         {"k", g.k},
-         {"n", g.n},
-         {"format_a", numerics::to_string(g.format.left)},
-         {"format_b", numerics::to_string(g.format.right)},
-         {"per_iteration", static_cast<double>(row.count) / n},
-         {"cycles_per_iteration", static_cast<double>(row.cycles) / n},
-         {"cycles_each", row.count ? static_cast<double>(row.cycles) / row.count : 0.0},
-         {"utilisation", row.cycles ? macs / (pe * static_cast<double>(row.cycles)) : 0.0},
-         {"bytes_per_iteration", static_cast<double>(row.bytes) / n},
-         {"unit_cycles_per_iteration", units},
-         {"bound", modules::unit_name(Unit(bound))}});
+    // Built in place: an initializer list would copy every value once more.
+    json& r = rows.emplace_back(json::object());
+    r["stage"] = row.first.stage >= 0 ? td3::stage_name(td3::Stage(row.first.stage)) : "";
+    r["net"] = td3::net_name(g.net);
+    r["kind"] = kind;
+    r["head"] = g.head;
+    r["m"] = g.m;
+    r["k"] = g.k;
+    r["n"] = g.n;
+    r["format_a"] = numerics::to_string(g.format.left);
+    r["format_b"] = numerics::to_string(g.format.right);
+    r["per_iteration"] = static_cast<double>(row.count) / n;
+    r["cycles_per_iteration"] = static_cast<double>(row.cycles) / n;
+    r["cycles_each"] = row.count ? static_cast<double>(row.cycles) / row.count : 0.0;
+    r["utilisation"] = row.cycles ? macs / (pe * static_cast<double>(row.cycles)) : 0.0;
+    r["bytes_per_iteration"] = static_cast<double>(row.bytes) / n;
+    r["unit_cycles_per_iteration"] = std::move(units);
+    r["bound"] = modules::unit_name(Unit(bound));
   }
   return rows;
 }

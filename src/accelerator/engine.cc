@@ -156,7 +156,8 @@ void check_timing_only(const Config& config, const std::string& what) {
 namespace {
 
 // The timing-only run itself, at the config's clock (hw.achieved_mhz, else hw.clock_mhz).
-nlohmann::json time_plainly(const Config& config, int64_t fill, int64_t iterations) {
+nlohmann::json time_plainly(const Config& config, int64_t fill, int64_t iterations,
+                            Accelerator::Gemms gemms) {
   Config c = config;
   c.td3.start_steps = static_cast<int>(fill);
   const env::EnvSpec& spec = env::env_spec(c.env.name);
@@ -170,7 +171,10 @@ nlohmann::json time_plainly(const Config& config, int64_t fill, int64_t iteratio
       [&] { return step < fill + iterations; }, [](const env::Iteration&) {});
   engine.fence();
   engine.finish();
-  nlohmann::json r = engine.accelerator().report();
+  // A report at a clock the design does not close at is read for its clock only.
+  const Accelerator& a = engine.accelerator();
+  const bool implemented = a.clock().mhz() == a.closure().achieved_mhz;
+  nlohmann::json r = a.report(implemented ? gemms : Accelerator::Gemms::left_out);
   r["timing_only"] = true;
   r["engine"] = "plain";
   return r;
@@ -178,14 +182,15 @@ nlohmann::json time_plainly(const Config& config, int64_t fill, int64_t iteratio
 
 }  // namespace
 
-nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations) {
+nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations,
+                               Accelerator::Gemms gemms) {
   check_timing_only(config, "estimate --timing-only");
-  nlohmann::json r = time_plainly(config, fill, iterations);
+  nlohmann::json r = time_plainly(config, fill, iterations, gemms);
   if (!r["clock"]["implemented"]
            .get<bool>()) {  // at a clock it does not close at: again, at its own
     Config c = config;
     c.hw.achieved_mhz = r["clock"]["achieved_mhz"].get<double>();
-    r = time_plainly(c, fill, iterations);
+    r = time_plainly(c, fill, iterations, gemms);
   }
   return r;
 }
@@ -195,8 +200,8 @@ Config implemented(const Config& config) {
   probe.hw.host.step_time = "config";  // the resources need no MuJoCo
   probe.hw.achieved_mhz = 0;
   probe.trace.enabled = false;
-  const nlohmann::json clock =
-      time_plainly(probe, probe.td3.batch_size, 2 * probe.td3.policy_delay)["clock"];
+  const nlohmann::json clock = time_plainly(probe, probe.td3.batch_size, 2 * probe.td3.policy_delay,
+                                            Accelerator::Gemms::left_out)["clock"];
   Config c = config;
   c.hw.achieved_mhz = clock["achieved_mhz"].get<double>();
   return c;

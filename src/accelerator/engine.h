@@ -84,8 +84,10 @@ class Engine : public env::AgentPort {
 // (tests/cli/engine_test.cc, tests/cli/timing_only_test.cc); the design-space exploration
 // evaluates its points with it. The design runs at the clock it closes at: timed at its requested
 // clock first, and again at its achieved one when it does not close there (resources do not
-// depend on the clock). ConfigError when the config asks for a measured host step.
-nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations);
+// depend on the clock). ConfigError when the config asks for a measured host step. The DSE
+// leaves the report's GEMM table out (Accelerator::report).
+nlohmann::json timing_estimate(const Config& config, int64_t fill, int64_t iterations,
+                               Accelerator::Gemms gemms = Accelerator::Gemms::included);
 
 // The config of the design as Vitis would build it: hw.achieved_mhz set to the clock it closes at
 // (modules/timing_closure.h), from the resources a short timing-only run (a batch of random steps

@@ -314,7 +314,9 @@ DesignResult Evaluator::evaluate(const Design& design) {
     const std::lock_guard<std::mutex> lock(loading);
     env::Environment::make(c.env);
   }
-  return result(design, c, timing_estimate(c, c.td3.batch_size, spec_.iterations));
+  return result(
+      design, c,
+      timing_estimate(c, c.td3.batch_size, spec_.iterations, Accelerator::Gemms::left_out));
 }
 
 DesignResult Evaluator::result(const Design& design, const Config& c, const json& r) const {
