@@ -31,12 +31,14 @@ step() {
   local secs
   secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
   [[ $rc -eq 0 ]] || failed=$((failed + 1))
-  printf '%-22s rc %d %7ss  %s\n' "$page" "$rc" "$secs" "$cmd"
+  local warnings
+  warnings=$(printf '%s\n' "$out" | grep -c '\[warning\]')
+  printf '%-22s rc %d %7ss %2d warnings  %s\n' "$page" "$rc" "$secs" "$warnings" "$cmd"
   {
     echo
     echo "## \`$cmd\`"
     echo
-    echo "$page; $note. Exit $rc in $secs s. Its last lines:"
+    echo "$page; $note. Exit $rc in $secs s, $warnings warning(s). Its last lines:"
     echo
     echo '```'
     printf '%s\n' "$out" | tr '\r' '\n' | grep -v '^$' | tail -n 6
@@ -52,7 +54,7 @@ step $r "--steps 4000 for 200000" "$td3 run --resume runs/cheetah --steps 4000"
 step $r "as shown (minutes)" "$td3 run --config configs/runs/inverted_pendulum.yaml --out runs/pendulum"
 step $r "as shown" "$td3 config --variant bfp12_ts1 --set td3.batch_size=128"
 step $r "as shown" "$td3 estimate --env hopper -n 100"
-step $r "as shown" "$td3 estimate --env ant --variant td3_ori --set hw.array.count=8 --json | tail -n 3"
+step $r "as shown" "$td3 estimate --env ant --variant td3_ori --set hw.array.count=3 --json | tail -n 3"
 step $r "as shown" "$td3 estimate --env hopper --hw u50/td3lite --variant bfp12_ts1"
 step $r "as shown" "$td3 estimate --env ant --timing-only"
 step $r "as shown" "$td3 estimate --env hopper --stats reports/stats && ls reports/stats"
@@ -80,7 +82,7 @@ step $r "as shown" "PYTHONPATH=build/release/python /usr/bin/python3 python/exam
 
 a=docs/accelerator.md
 step $a "as shown" "$td3 estimate --env hopper -n 100 --fill 1000"
-step $a "as shown" "$td3 estimate --variant td3_ori --set hw.array.count=8 --set hw.wuu.lanes=16"
+step $a "as shown" "$td3 estimate --variant td3_ori --set hw.array.count=3 --set hw.wuu.lanes=16"
 step $a "as shown" "$td3 estimate --env ant --hw u50/td3lite --variant bfp12_ts1 --timing-only"
 step $a "as shown" "$td3 estimate --env hopper -n 8 --stats reports/stats"
 step $a "as shown" "$td3 run --env hopper --steps 2000 --set td3.start_steps=1000 \
