@@ -13,6 +13,7 @@ mkdir -p "$(dirname "$log")"
 td3=build/release/src/cli/td3sim
 [[ -x $td3 ]] || { echo "walkthrough: $td3 is missing; build first (bash tools/test.sh)" >&2; exit 2; }
 rm -rf runs/cheetah runs/pendulum runs/traced runs/cheetah_sine runs/run_hopper_seed0 \
+  runs/rollout_ant_seed3 \
   runs/sweeps/reduced reports/stats reports/dse /tmp/nb /tmp/dse /tmp/td3sim_prefix
 failed=0
 {
