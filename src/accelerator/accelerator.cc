@@ -94,7 +94,6 @@ void Accelerator::attach(modules::Sequencer& controller) {
   for (size_t u = 0; u < accounted_.size(); ++u) {  // the link counts on the host's side
     live_counts_.push_back(u == link_index_ ? nullptr : &accounted_[u].unit->stats().counts());
   }
-  counts_at_mark_.assign(accounted_.size(), modules::Counts{});
   reset_period();
   training_.counts = steady_.counts = period_.counts;
   controller.observe_commands(this);
@@ -107,8 +106,10 @@ void Accelerator::Window::add(const IterationTime& t, const std::vector<modules:
   }
 }
 
-void Accelerator::reset_period() {
-  period_ = Window{IterationTime{}, 0, std::vector<modules::Counts>(accounted_.size())};
+void Accelerator::reset_period() {  // in place: it runs once a period
+  period_.time = IterationTime{};
+  period_.iterations = 0;
+  period_.counts.assign(accounted_.size(), modules::Counts{});
 }
 
 size_t Accelerator::accounted_index(const std::string& name) const {
@@ -133,9 +134,9 @@ modules::Counts Accelerator::link_actions_since_mark() {
   modules::Counts since{};
   const modules::Counts& now = pcie_.stats().counts();
   for (int c = 0; c < modules::kCounterCount; ++c) {
-    since[c] = now[c] - counts_at_mark_[link_index_][c];
+    since[c] = now[c] - link_at_mark_[c];
   }
-  counts_at_mark_[link_index_] = now;
+  link_at_mark_ = now;
   return since;
 }
 

@@ -109,7 +109,7 @@ class Accelerator : private modules::CommandObserver {
   int64_t training_iterations() const { return training_.iterations; }
   // The host's side of the last iteration that ended (host, PCIe and elapsed time).
   const IterationTime& last_iteration() const { return last_; }
-  // Training iterations per second in the steady state (steady_window()), or over every training
+  // Training iterations per second in the steady state (fips_window()), or over every training
   // iteration while fewer than one steady period has passed.
   double fips() const;
   // FIPS and power's window: training iterations in whole policy periods (td3.policy_delay
@@ -155,7 +155,7 @@ class Accelerator : private modules::CommandObserver {
   // The host's side since the mark (host, PCIe, elapsed time; the link's actions); moves it.
   IterationTime since_mark(uint64_t now_ps);
   modules::Counts link_actions_since_mark();
-  // Every part's counters now, and the controller's stage cycles.
+  // Every part's counters now (zeros for the link, which counts on the host's side).
   void counts_now(std::vector<modules::Counts>& now) const;
   void command_begins(modules::Command c) override;
   void command_ends(modules::Command c) override;
@@ -182,11 +182,11 @@ class Accelerator : private modules::CommandObserver {
     modules::Accounted* unit;
   };
   std::vector<Entry> accounted_;
-  // The counters at the end of the previous iteration (or fence): each iteration counts what
-  // happened since. Each unit's counts at the mark, and summed over the training iterations.
+  // The host's side at the end of the previous iteration (or fence): each iteration's host side
+  // is what happened since (the link's time and actions, the host's time).
   uint64_t pcie_at_mark_ = 0, host_ps_ = 0, host_at_mark_ = 0, time_at_mark_ = 0, end_ps_ = 0;
   bool last_trained_ = false;
-  std::vector<modules::Counts> counts_at_mark_;
+  modules::Counts link_at_mark_{};
   IterationTime last_, all_total_;
   size_t link_index_ = 0;  // the PCIe link's place in accounted_: counted on the host's side
   // Iterations not yet committed, by step from the oldest; the commands in progress (a decision

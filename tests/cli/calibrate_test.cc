@@ -49,7 +49,7 @@ TEST(Calibrate, NeverReplacesShippedConfigsUnlessAsked) {
       << r.out;
   EXPECT_FALSE(fs::exists(shipped));
   EXPECT_TRUE(fs::exists(redirected / "calibration.json"));
-  fs::remove_all(fs::current_path() / "reports" / "calibration" / "shipped_tiny");
+  fs::remove_all(redirected);
   expect_refused("calibrate " + file.string() + " --in-place --out " + dir.string(), "--out");
 }
 
